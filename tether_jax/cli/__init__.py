@@ -1,0 +1,46 @@
+"""``tether-jax`` command line: a thin shell over the public API.
+
+Each command group lives in its own module (``tow``, ``env``, ``deploy`` ...) exposing
+``register(subparsers)``; the handler it sets as ``func`` returns an exit code.
+"""
+
+import importlib
+import sys
+
+from ._common import ArgumentParser, CliError
+
+# Command-group modules, in the order they appear in ``--help``.
+_GROUPS = ("tow", "env", "deploy", "studies")
+
+
+def build_parser() -> ArgumentParser:
+    parser = ArgumentParser(prog="tether-jax", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
+    for name in _GROUPS:
+        try:
+            module = importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as e:  # a group not built yet
+            if e.name != f"{__name__}.{name}":
+                raise
+            continue
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``tether-jax`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except CliError as e:
+        sys.stderr.write(f"tether-jax: error: {e}\n")
+        return 2
+    except ValueError as e:  # parameter validation from the public API
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        sys.stderr.write(f"tether-jax: error: {msg}\n")
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

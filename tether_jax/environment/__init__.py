@@ -1,0 +1,1 @@
+"""Orbital environment: gravity, Earth rotation and frames, atmospheres, Sun, drag."""

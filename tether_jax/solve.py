@@ -1,0 +1,109 @@
+"""The one diffrax wrapper every model's ``simulate`` goes through.
+
+It fixes the solver family (adaptive, high order), the error control, the save grid,
+the progress meter and the ``throw``/``success`` convention, and returns an
+:class:`ODESolution` pytree. Models build their own result types on top of it.
+"""
+
+from collections.abc import Callable
+from typing import Any
+
+import diffrax as dfx
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Bool, Float, Int, PyTree
+
+from ._config import require_x64
+
+SOLVERS = {"dopri8": dfx.Dopri8, "tsit5": dfx.Tsit5, "dopri5": dfx.Dopri5, "kvaerno5": dfx.Kvaerno5}
+
+
+class ODESolution(eqx.Module):
+    """Raw output of :func:`integrate`.
+
+    Attributes:
+        ts: save times [s], shape ``(times,)``.
+        ys: state pytree, every leaf with a leading ``times`` axis.
+        num_steps: accepted + rejected steps taken.
+        num_accepted_steps: accepted steps.
+        num_rejected_steps: rejected steps.
+        success: ``True`` when the solve reached ``t1`` without error.
+    """
+
+    ts: Float[Array, " times"]
+    ys: PyTree
+    num_steps: Int[Array, ""]
+    num_accepted_steps: Int[Array, ""]
+    num_rejected_steps: Int[Array, ""]
+    success: Bool[Array, ""]
+
+
+def integrate(
+    vector_field: Callable[[Any, PyTree, Any], PyTree],
+    y0: PyTree,
+    ts: Float[Array, " times"],
+    args: Any = None,
+    *,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    solver: str = "dopri8",
+    max_steps: int = 200_000,
+    dt0: float | None = None,
+    throw: bool = True,
+    progress: bool = False,
+    adjoint: dfx.AbstractAdjoint | None = None,
+    event: dfx.Event | None = None,
+) -> ODESolution:
+    """Integrate ``dy/dt = vector_field(t, y, args)`` from ``ts[0]`` to ``ts[-1]``.
+
+    Args:
+        vector_field: ``(t, y, args) -> dy/dt``.
+        y0: initial state at ``ts[0]``.
+        ts: increasing save times [s]; the first is the initial time.
+        args: data passed to the vector field.
+        rtol, atol: error-control tolerances (PID controller). The defaults give about
+            1e-10 relative accuracy on the models of this package in float64.
+        solver: one of ``"dopri8"`` (default), ``"tsit5"``, ``"dopri5"``, ``"kvaerno5"``.
+        max_steps: step budget; exceeding it is a failure (``success=False``).
+        dt0: initial step [s]; ``None`` lets diffrax choose.
+        throw: raise on failure (``True``) or report it in ``success`` (use ``False``
+            under ``vmap``).
+        progress: show diffrax's text progress meter.
+        adjoint: diffrax adjoint; default ``RecursiveCheckpointAdjoint``.
+        event: optional diffrax event that terminates the solve.
+
+    Returns:
+        :class:`ODESolution`.
+    """
+    require_x64()
+    if solver not in SOLVERS:
+        raise ValueError(f"`solver` must be one of {sorted(SOLVERS)}, got {solver!r}.")
+    ts = jnp.asarray(ts, dtype=float)
+    if ts.ndim != 1 or ts.shape[0] < 2:
+        raise ValueError(f"`ts` must be 1-D with at least 2 times, got shape {ts.shape}.")
+    meter = dfx.TextProgressMeter() if progress else dfx.NoProgressMeter()
+    sol = dfx.diffeqsolve(
+        dfx.ODETerm(vector_field),
+        SOLVERS[solver](),
+        ts[0],
+        ts[-1],
+        dt0,
+        y0,
+        args=args,
+        saveat=dfx.SaveAt(ts=ts),
+        stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
+        max_steps=max_steps,
+        throw=throw,
+        progress_meter=meter,
+        adjoint=adjoint if adjoint is not None else dfx.RecursiveCheckpointAdjoint(),
+        event=event,
+    )
+    stats = sol.stats
+    return ODESolution(
+        ts=sol.ts,
+        ys=sol.ys,
+        num_steps=stats["num_steps"],
+        num_accepted_steps=stats["num_accepted_steps"],
+        num_rejected_steps=stats["num_rejected_steps"],
+        success=dfx.is_successful(sol.result),
+    )

@@ -1,0 +1,1 @@
+"""Studies on top of the models: sweeps, dispersions, gradient-based design."""

@@ -1,0 +1,1 @@
+"""Massive-tether deployment: N beads on inextensible threads."""
