@@ -197,7 +197,10 @@ def parse_config(data: Mapping[str, Any], *, source: str = "config") -> SweepCon
             raise _err(f"model.{k}: unknown option of model {model.name!r} "
                        f"(known: {', '.join(model.options)})")
     for k, opt in model.options.items():
-        options[k] = opt.check(opts_in[k], f"model.{k}") if k in opts_in else opt.default
+        try:
+            options[k] = opt.check(opts_in[k], f"model.{k}") if k in opts_in else opt.default
+        except ValueError as e:
+            raise _err(str(e)) from None
 
     fixed = {}
     for k, v in data.get("fixed", {}).items():

@@ -63,7 +63,7 @@ class Option:
         if value != value or value in (float("inf"), float("-inf")):
             raise ValueError(f"{where} must be finite, got {value!r}")
         if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
-            raise ValueError(f"{where} must be {'>' if self.lo_open else '>='} {self.lo}, got {value!r}")
+            raise ValueError(f"{where} must be {'>' if self.lo_open else '>='} {self.lo:g}, got {value!r}")
         return value
 
 

@@ -256,10 +256,8 @@ class _ChunkProgram:
         self.compiled = None
         self.compile_s = 0.0
 
-    def _call(self, leaves):
-        dynamic = jax.tree_util.tree_unflatten(self.treedef, leaves)
-        members = eqx.combine(dynamic, self.static)
-        out = eqx.filter_vmap(self.fn)(members)
+    def _member(self, member):
+        out = self.fn(member)
         if not isinstance(out, Mapping) or "success" not in out:
             raise ValueError(
                 "the sweep function must return a mapping of per-member summaries that "
@@ -270,9 +268,13 @@ class _ChunkProgram:
         for k, v in out.items():
             if not isinstance(k, str):
                 raise ValueError(f"summary names must be strings, got {k!r}.")
-            v = jnp.asarray(v)
+            v = jnp.asarray(v)  # arrays, so that vmap gives constants a member axis too
             res[k] = v.astype(bool) if k == "success" else v
         return res
+
+    def _call(self, leaves):
+        dynamic = jax.tree_util.tree_unflatten(self.treedef, leaves)
+        return eqx.filter_vmap(self._member)(eqx.combine(dynamic, self.static))
 
     def _place(self, host: np.ndarray) -> jax.Array:
         return jax.make_array_from_callback(host.shape, self.sharding, lambda idx: host[idx])
@@ -442,6 +444,9 @@ def run_sweep(
                     "the sweep function changed without a change of `identity`."
                 )
             keys = list(res)
+            clash = sorted(set(keys) & {*names, MEMBER})
+            if clash:
+                raise ValueError(f"summary names {clash} clash with batch leaf names.")
             results[i] = res
             n_failed += int((~res["success"]).sum())
             if chunk_dir is not None and writer:
@@ -459,9 +464,6 @@ def run_sweep(
     assert keys is not None
     data = {k: np.concatenate([r[k] for r in results]) for k in keys}
     data["success"] = data["success"].astype(bool)
-    clash = sorted(set(data) & set(names))
-    if clash:
-        raise ValueError(f"summary names {clash} clash with batch leaf names.")
     coords = {MEMBER: np.arange(n)}
     coords.update({k: (_dims(k, v), v) for k, v in columns.items()})
     n_failed = int((~data["success"]).sum())
