@@ -5,16 +5,29 @@ wrapper (:mod:`tether_jax.solve`) and the orbital environment
 (:mod:`tether_jax.environment`):
 
 - :mod:`tether_jax.tow`: a tug towing a rigid debris with fuel slosh on a tether;
-- :mod:`tether_jax.tether`: deployment of a massive tether as N beads.
+- :mod:`tether_jax.tether`: deployment of a massive tether as N beads;
+- :mod:`tether_jax.studies`: sweeps, dispersions and gradient-based design.
 
-Importing the package enables float64 in JAX (see :mod:`tether_jax._config`).
+Importing the package enables float64 in JAX (see :mod:`tether_jax._config`). The
+subpackages are imported on first access (``tether_jax.tow`` etc.).
 """
 
-from . import _config as _config  # noqa: F401  (float64 policy, must run first)
-from . import environment as environment
-from . import tether as tether
-from . import tow as tow
+import importlib
+
+from . import _config as _config  # float64 policy: must run before anything is traced
 from ._config import require_x64 as require_x64
 from .solve import integrate as integrate, ODESolution as ODESolution
 
 __version__ = "0.1.0"
+
+_SUBPACKAGES = ("environment", "tether", "tow", "studies", "lagrangian", "plotting")
+
+
+def __getattr__(name):
+    if name in _SUBPACKAGES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *_SUBPACKAGES])

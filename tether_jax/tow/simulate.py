@@ -1,0 +1,160 @@
+"""Simulation of the slosh tow: one entry point, :func:`simulate`, for every model."""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Bool, Float, Int
+
+from .. import lagrangian as lg
+from ..solve import integrate
+from .models import MODELS, PaperTow, make_model
+from .params import TowParams
+
+MODEL_NAMES = (*MODELS, "linear")
+
+
+class TowResult(eqx.Module):
+    """A slosh-tow trajectory.
+
+    Attributes:
+        ts: save times [s], shape ``(times,)``.
+        q: ``(theta, alpha, phi)`` [rad], shape ``(times, 3)``.
+        qd: their rates [rad/s], shape ``(times, 3)``.
+        tension: tether tension [N], ``(times,)``; ``<= 0`` means slack.
+        radius: geocentric distance of the centre of mass [m], ``(times,)`` (constant
+            except for the ``orbit`` model).
+        orbit_angle: polar angle of the centre of mass, the frame's rotation [rad].
+        min_tension: ``min(tension)`` over the save times [N].
+        slack: ``True`` when the tension is ``<= 0`` at any save time.
+        success: ``True`` when the solver reached ``t_end``.
+        num_steps, num_accepted_steps, num_rejected_steps: solver statistics (zero for
+            the analytic ``linear`` model).
+    """
+
+    ts: Float[Array, " times"]
+    q: Float[Array, "times 3"]
+    qd: Float[Array, "times 3"]
+    tension: Float[Array, " times"]
+    radius: Float[Array, " times"]
+    orbit_angle: Float[Array, " times"]
+    min_tension: Float[Array, ""]
+    slack: Bool[Array, ""]
+    success: Bool[Array, ""]
+    num_steps: Int[Array, ""]
+    num_accepted_steps: Int[Array, ""]
+    num_rejected_steps: Int[Array, ""]
+
+
+def linear_response(
+    A: Float[Array, "n n"],
+    G: Float[Array, "n n"],
+    B: Float[Array, "n n"],
+    dq0: Float[Array, " n"],
+    dqd0: Float[Array, " n"],
+    ts: Float[Array, " times"],
+) -> tuple[Float[Array, "times n"], Float[Array, "times n"], Float[Array, "times n"]]:
+    """Exact solution of ``A q'' + G q' + B q = 0`` from ``(dq0, dqd0)`` at ``ts`` [s].
+
+    Uses the matrix exponential of the first-order system, so it holds for any
+    gyroscopic ``G`` and for unstable modes. Returns ``(q, q', q'')`` shaped
+    ``(times, n)``.
+    """
+    n = A.shape[0]
+    Ainv = jnp.linalg.inv(A)
+    S = jnp.block([[jnp.zeros((n, n)), jnp.eye(n)], [-Ainv @ B, -Ainv @ G]])
+    x0 = jnp.concatenate([dq0, dqd0])
+    xs = jax.vmap(lambda t: jax.scipy.linalg.expm(S * t) @ x0)(ts)
+    q, qd = xs[:, :n], xs[:, n:]
+    qdd = -(q @ (Ainv @ B).T + qd @ (Ainv @ G).T)
+    return q, qd, qdd
+
+
+@eqx.filter_jit
+def _simulate(params, angles0, rates0, t_end, n_out, model, rtol, atol, solver, max_steps,
+              throw, progress):
+    ts = jnp.linspace(0.0, t_end, n_out)
+    if model == "linear":
+        m = PaperTow(params)
+        A, G, B = lg.linearise(m.lagrangian, m.force, jnp.zeros(3))
+        q, qd, qdd = linear_response(A, G, B, angles0, rates0, ts)
+        tension = jax.vmap(m.tension)(q, qd, qdd)
+        radius = jnp.full_like(ts, params.orbit_radius)
+        nu = params.orbital_rate * ts
+        zero = jnp.zeros((), int)
+        return TowResult(ts, q, qd, tension, radius, nu, jnp.min(tension), jnp.any(tension <= 0),
+                         jnp.all(jnp.isfinite(q)), zero, zero, zero)
+    m = make_model(params, model)
+    y0 = m.initial_state(angles0, rates0)
+    sol = integrate(m.vector_field, y0, ts, rtol=rtol, atol=atol, solver=solver,
+                    max_steps=max_steps, throw=throw, progress=progress)
+    qs, qds = sol.ys
+    tension = jax.vmap(m.tension)(qs, qds)
+    if m.n_orbit:
+        radius, nu = qs[:, 0], qs[:, 1]
+    else:
+        radius = jnp.full_like(ts, params.orbit_radius)
+        nu = params.orbital_rate * ts
+    return TowResult(
+        ts, m.angles(qs), m.angles(qds), tension, radius, nu, jnp.min(tension),
+        jnp.any(tension <= 0), sol.success, sol.num_steps, sol.num_accepted_steps,
+        sol.num_rejected_steps,
+    )
+
+
+def simulate(
+    params: TowParams,
+    angles0: Float[Array, " 3"],
+    rates0: Float[Array, " 3"] | None = None,
+    *,
+    t_end: float = 3000.0,
+    n_out: int = 301,
+    model: str = "paper",
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    solver: str = "dopri8",
+    max_steps: int = 200_000,
+    throw: bool = True,
+    progress: bool = False,
+) -> TowResult:
+    """Simulate the slosh tow from initial angles.
+
+    Args:
+        params: :class:`TowParams`.
+        angles0: initial ``(theta, alpha, phi)`` [rad].
+        rates0: initial angle rates [rad/s] (zero by default), relative to the orbital
+            frame. For the ``orbit`` model the centre of mass starts on the circular
+            orbit of radius ``params.orbit_radius``.
+        t_end: final time [s]; the result holds ``n_out`` equally spaced times from 0 to
+            ``t_end`` inclusive.
+        n_out: number of save times (static: a new value recompiles).
+        model: ``"paper"``, ``"exact"``, ``"orbit"`` or ``"linear"`` (the analytic
+            response of the paper model linearised about theta = alpha = phi = 0; its
+            tension is the paper model's tension evaluated on the linear motion).
+        rtol, atol: error control; the defaults reach about 1e-10 relative accuracy
+            (measured in tests and benchmarks/bench_tow.py).
+        solver: diffrax solver name (see :func:`tether_jax.integrate`).
+        max_steps: step budget.
+        throw: raise on solver failure; pass ``False`` under ``vmap`` and read
+            ``success``.
+        progress: show diffrax's progress meter.
+
+    Returns:
+        :class:`TowResult`.
+
+    Example:
+        >>> import tether_jax as tj
+        >>> res = tj.tow.simulate(tj.tow.TowParams(l1=30.0, F=2.0), [0.1, 0.3, 0.0],
+        ...                       t_end=600.0, n_out=3)
+        >>> bool(res.success), res.q.shape
+        (True, (3, 3))
+    """
+    if model not in MODEL_NAMES:
+        raise ValueError(f"`model` must be one of {list(MODEL_NAMES)}, got {model!r}.")
+    if not isinstance(n_out, int) or n_out < 2:
+        raise ValueError(f"`n_out` must be an int >= 2, got {n_out!r}.")
+    angles0 = jnp.asarray(angles0, dtype=float)
+    rates0 = jnp.zeros(3) if rates0 is None else jnp.asarray(rates0, dtype=float)
+    if angles0.shape != (3,) or rates0.shape != (3,):
+        raise ValueError("`angles0` and `rates0` must have shape (3,): (theta, alpha, phi).")
+    return _simulate(params, angles0, rates0, jnp.asarray(t_end, dtype=float), n_out, model,
+                     rtol, atol, solver, max_steps, throw, progress)
