@@ -283,7 +283,13 @@ class _ChunkProgram:
         leaves = [self._place(h) for h in host_leaves]
         if self.compiled is None:
             t0 = time.perf_counter()
-            jitted = jax.jit(self._call, in_shardings=self.sharding, out_shardings=self.sharding)
+            # shard_map: every device runs its own vmapped solve on its slice of the chunk,
+            # so the batched while-loop of an adaptive solver never synchronises devices
+            # (a plain sharded jit would all-reduce the loop condition at every step).
+            spec = PartitionSpec("batch")
+            local = jax.shard_map(self._call, mesh=self.sharding.mesh, in_specs=spec,
+                                  out_specs=spec, check_vma=False)
+            jitted = jax.jit(local, in_shardings=self.sharding, out_shardings=self.sharding)
             self.compiled = jitted.lower(leaves).compile()
             self.compile_s = time.perf_counter() - t0
         out = self.compiled(leaves)
