@@ -16,6 +16,7 @@ from .atmosphere import (
     vallado_atmosphere as vallado_atmosphere,
 )
 from .frames import (
+    day_of_year as day_of_year,
     EARTH_ROTATION_RATE as EARTH_ROTATION_RATE,
     earth_rotation_angle as earth_rotation_angle,
     ecef_to_eci as ecef_to_eci,
@@ -32,6 +33,13 @@ from .frames import (
     WGS84_A as WGS84_A,
     WGS84_F as WGS84_F,
 )
+from .gost import (
+    ap_to_kp as ap_to_kp,
+    GOST_MAX_HEIGHT as GOST_MAX_HEIGHT,
+    GOST_MIN_HEIGHT as GOST_MIN_HEIGHT,
+    GOSTAtmosphere as GOSTAtmosphere,
+    kp_to_ap as kp_to_ap,
+)
 from .gravity import (
     AbstractGravity as AbstractGravity,
     J2Gravity as J2Gravity,
@@ -39,3 +47,9 @@ from .gravity import (
     SphericalHarmonicGravity as SphericalHarmonicGravity,
 )
 from .gravity_field import egm96 as egm96, GravityField as GravityField, load_gfc as load_gfc
+from .sun import (
+    AU as AU,
+    sun_direction_eci as sun_direction_eci,
+    sun_direction_mod as sun_direction_mod,
+    sun_distance as sun_distance,
+)

@@ -353,3 +353,37 @@ def orbital_frame(r: Float[ArrayLike, "... 3"], v: Float[ArrayLike, "... 3"]
     ey = h / jnp.linalg.norm(h, axis=-1, keepdims=True)
     ex = jnp.cross(ey, ez)
     return jnp.stack([ex, ey, ez], axis=-2)
+
+
+def day_of_year(t_j2000: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
+    """Fractional day of the (Gregorian, UTC) year: 1.0 at January 1, 0h UTC.
+
+    E.g. 2000-12-31T12:00Z gives 366.5. Continuous within a year (jumps back to 1 at the
+    new year); differentiable in ``t`` with derivative 1/86400.
+
+    Args:
+        t_j2000: seconds since J2000 [s], any shape.
+
+    Returns:
+        Day of year [days], same shape.
+    """
+    days = jnp.asarray(t_j2000, dtype=float) / 86400.0 + 0.5  # days since 2000-01-01T00Z
+    whole = jnp.floor(days)
+    frac = days - whole
+    # H. Hinnant's civil_from_days, on float64 integers
+    z = whole + 10957.0 + 719468.0
+    era = jnp.floor(z / 146097.0)
+    doe = z - era * 146097.0
+    yoe = jnp.floor((doe - jnp.floor(doe / 1460.0) + jnp.floor(doe / 36524.0)
+                     - jnp.floor(doe / 146096.0)) / 365.0)
+    doy_mar = doe - (365.0 * yoe + jnp.floor(yoe / 4.0) - jnp.floor(yoe / 100.0))
+    mp = jnp.floor((5.0 * doy_mar + 2.0) / 153.0)
+    month = jnp.where(mp < 10.0, mp + 3.0, mp - 9.0)
+    year = yoe + era * 400.0 + (month <= 2.0)
+    # days from 1970-01-01 of January 1 of `year`
+    yp = year - 1.0
+    era1 = jnp.floor(yp / 400.0)
+    yoe1 = yp - era1 * 400.0
+    jan1 = era1 * 146097.0 + yoe1 * 365.0 + jnp.floor(yoe1 / 4.0) - jnp.floor(yoe1 / 100.0) \
+        + 306.0 - 719468.0
+    return (whole + 10957.0 - jan1) + 1.0 + frac
