@@ -1,0 +1,56 @@
+"""The ``tow`` sweep model: summaries consistent with the geometry and the critical length."""
+
+import numpy as np
+import pytest
+
+from tether_jax.studies import get_model, parse_config, run_config, SweepConfigError
+
+# Independent reference for the Table 1 tow at F = 0.3 N, r = 6 871 000 m (SymPy
+# derivation, see the project's validation data): l1* = 401.5022086 m.
+L1_CRITICAL_F0P3 = 401.50220863165856
+
+
+@pytest.fixture(scope="module")
+def tow_grid():
+    cfg = parse_config({
+        "sweep": {"model": "tow", "chunk_size": 4},
+        "model": {"t_end": 600.0, "n_out": 31, "critical_length": True},
+        "grid": {"F": [0.3, 2.0], "l1": [30.0, 600.0]},
+    })
+    return run_config(cfg, progress=False).dataset
+
+
+def test_tow_summaries(tow_grid):
+    ds = tow_grid
+    assert bool(ds["success"].all())
+    p = get_model("tow").parameters
+    # save times include t = 0: the peaks are at least the initial angles (0.1, 0.3, 0)
+    assert np.all(ds["max_abs_theta"] >= 0.1) and np.all(ds["max_abs_alpha"] >= 0.3)
+    # |tug - debris| = |x1 e(theta + alpha) + l1 e(alpha)| decreases with |theta|, so its
+    # minimum over the save times sits at the peak |theta|
+    l1, x1, th = ds["l1"].values, p["x1"], ds["max_abs_theta"].values
+    expected = np.sqrt(l1**2 + x1**2 + 2 * l1 * x1 * np.cos(th))
+    np.testing.assert_allclose(ds["min_tug_debris_distance"].values, expected, rtol=1e-12)
+    # thrust-held tether: tension near F m2 / M > 0, never slack
+    assert not ds["slack"].any() and np.all(ds["min_tension"] > 0)
+    assert np.array_equal(ds["slack"].values, ds["min_tension"].values <= 0)
+
+
+def test_tow_critical_length(tow_grid):
+    ds = tow_grid
+    lstar = ds["l1_critical"].values
+    np.testing.assert_allclose(lstar[ds["F"].values == 0.3], L1_CRITICAL_F0P3, rtol=1e-8)
+    assert np.all(lstar[ds["F"].values == 2.0] > lstar[ds["F"].values == 0.3][0])  # grows with F
+    assert ds["beyond_critical"].values.tolist() == (ds["l1"].values > lstar).tolist()
+    assert ds["beyond_critical"].values.tolist() == [False, True, False, False]
+
+
+def test_tow_config_validation():
+    with pytest.raises(SweepConfigError, match=r"model\.variant must be one of"):
+        parse_config({"sweep": {"model": "tow"}, "model": {"variant": "hill"},
+                      "grid": {"F": [1.0]}})
+    with pytest.raises(SweepConfigError, match=r"grid\.l2: unknown parameter of model 'tow'"):
+        parse_config({"sweep": {"model": "tow"}, "grid": {"l2": [1.0]}})
+    cfg = parse_config({"sweep": {"model": "tow"}, "grid": {"m3": [-5.0, 10.0]}})
+    with pytest.raises(ValueError, match="`m3`"):
+        run_config(cfg, progress=False)

@@ -1,0 +1,116 @@
+"""Sweep summaries of the slosh tow (:mod:`tether_jax.tow`) and its sweep model ``tow``.
+
+Per member: the peak swings ``max_abs_theta``, ``max_abs_alpha``, ``max_abs_phi`` [rad],
+the minimum tension ``min_tension`` [N], the ``slack`` flag (tension ``<= 0`` at some save
+time), the minimum tug-debris distance ``min_tug_debris_distance`` [m] (tug to the
+debris' centre of mass, orbital frame), the solver's ``num_steps`` and ``success``; with
+the option ``critical_length = true`` also the critical length ``l1_critical`` [m] of the
+straight configuration and ``beyond_critical`` (``l1 > l1*``, where a second, tilted
+equilibrium exists).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..solve import SOLVERS
+from .models import Option, register_model, SweepModel
+
+INITIAL = {"theta0": 0.1, "alpha0": 0.3, "phi0": 0.0,
+           "theta_rate0": 0.0, "alpha_rate0": 0.0, "phi_rate0": 0.0}
+"""Initial attitude [rad] and rates [rad/s]: the paper's case (theta, alpha, phi) = (0.1, 0.3, 0)."""
+
+
+def tow_summaries(result, params) -> dict[str, Any]:
+    """Per-member summaries of one :class:`tether_jax.tow.TowResult`.
+
+    Args:
+        result: a trajectory (no batch axis).
+        params: its :class:`tether_jax.tow.TowParams`.
+
+    Returns:
+        ``{"max_abs_theta", "max_abs_alpha", "max_abs_phi"`` [rad], ``"min_tension"`` [N],
+        ``"slack"``, ``"min_tug_debris_distance"`` [m], ``"num_steps"``, ``"success"}``.
+    """
+    from ..tow import relative_positions
+
+    peak = jnp.max(jnp.abs(result.q), axis=0)
+    pos = jax.vmap(lambda q: relative_positions(params, q, params.l1))(result.q)
+    dist = jnp.linalg.norm(pos[:, 0] - pos[:, 1], axis=-1)
+    return {
+        "max_abs_theta": peak[0],
+        "max_abs_alpha": peak[1],
+        "max_abs_phi": peak[2],
+        "min_tension": result.min_tension,
+        "slack": result.slack,
+        "min_tug_debris_distance": jnp.min(dist),
+        "num_steps": result.num_steps,
+        "success": result.success,
+    }
+
+
+def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
+    from ..tow import critical_length, simulate, TowParams
+    from ..tow.params import PARAM_NAMES
+
+    params = TowParams(**{k: jnp.asarray(p[k], float) for k in PARAM_NAMES})
+    angles0 = jnp.stack([jnp.asarray(p[k], float) for k in ("theta0", "alpha0", "phi0")])
+    rates0 = jnp.stack([jnp.asarray(p[k], float)
+                        for k in ("theta_rate0", "alpha_rate0", "phi_rate0")])
+    res = simulate(params, angles0, rates0, t_end=o["t_end"], n_out=o["n_out"],
+                   model=o["variant"], rtol=o["rtol"], atol=o["atol"], solver=o["solver"],
+                   max_steps=o["max_steps"], throw=False)
+    out = tow_summaries(res, params)
+    if o["critical_length"]:
+        circular = o["variant"] if o["variant"] in ("paper", "exact") else "paper"
+        lstar = critical_length(params, circular)
+        out["l1_critical"] = lstar
+        out["beyond_critical"] = params.l1 > lstar
+    return out
+
+
+def _check(p: Mapping[str, Any]) -> None:
+    from ..tow.params import check_value
+
+    for k, v in p.items():
+        if k in INITIAL:
+            if not np.all(np.isfinite(np.asarray(v))):
+                raise ValueError(f"`{k}` must be finite.")
+        else:
+            check_value(k, np.asarray(v))
+
+
+def tow_model() -> SweepModel:
+    """The ``tow`` sweep model: every :class:`~tether_jax.tow.TowParams` field plus the
+    initial attitude ``theta0, alpha0, phi0`` [rad] and rates ``*_rate0`` [rad/s]."""
+    from ..tow import MODEL_NAMES, TowParams
+    from ..tow.params import PARAM_NAMES
+
+    defaults = TowParams()
+    parameters = {k: float(getattr(defaults, k)) for k in PARAM_NAMES} | INITIAL
+    return SweepModel(
+        name="tow",
+        parameters=parameters,
+        options={
+            "variant": Option("paper", str, "tow model: paper | exact | orbit | linear",
+                              choices=tuple(MODEL_NAMES)),
+            "t_end": Option(3000.0, float, "horizon [s]", lo=0.0, lo_open=True),
+            "n_out": Option(301, int, "save times over [0, t_end] (slack/peaks use them)", lo=2),
+            "rtol": Option(1e-9, float, "relative tolerance", lo=0.0, lo_open=True),
+            "atol": Option(1e-10, float, "absolute tolerance", lo=0.0, lo_open=True),
+            "solver": Option("dopri8", str, "diffrax solver", choices=tuple(sorted(SOLVERS))),
+            "max_steps": Option(100_000, int, "step budget; exceeding it fails the member", lo=1),
+            "critical_length": Option(False, bool, "also compute l1* and l1 > l1*"),
+        },
+        summarise=_summarise,
+        check=_check,
+        description="slosh tow (peak swings, min tension, slack, min tug-debris distance)",
+    )
+
+
+register_model("tow", tow_model)
