@@ -38,6 +38,10 @@ def doc(**tables):
         (doc(grid={"omega": {"start": 0, "stop": 1}}), r"grid\.omega must be a list"),
         (doc(grid={"omega": {"start": 0, "stop": 1, "num": 0}}), r"grid\.omega\.num must be >= 1"),
         (doc(sweep={"samples": 3}, grid={"omega": [1.0]}), r"sweep\.samples only applies"),
+        (doc(grid={"omega": {"start": 1, "stop": 2, "num": 2, "scale": "ln"}}),
+         r"grid\.omega\.scale must be 'linear' or 'log'"),
+        (doc(grid={"omega": {"start": 0, "stop": 2, "num": 2, "scale": "log"}}),
+         r"grid\.omega: a log-scaled axis needs start > 0"),
         (doc(dispersions={"omega": {"dist": "uniform", "low": 1, "high": 2}}),
          r"sweep\.samples is missing"),
         (doc(sweep={"samples": 4}, dispersions={"omega": {"dist": "uniform", "low": 3, "high": 2}}),
@@ -59,13 +63,16 @@ def test_errors_name_the_key(data, match):
 
 
 def test_grid_config_columns_and_identity():
-    cfg = parse_config(doc(sweep={"chunk_size": 4}, fixed={"x0": 2.0}, model={"t_end": 5.0},
+    cfg = parse_config(doc(sweep={"chunk_size": 4}, fixed={"v0": 2.0}, model={"t_end": 5.0},
                            grid={"omega": {"start": 1.0, "stop": 2.0, "num": 3},
-                                 "zeta": {"values": [0.0, 0.1]}}))
-    assert cfg.n_members == 6 and cfg.chunk_size == 4
+                                 "zeta": {"values": [0.0, 0.1]},
+                                 "x0": {"start": 1.0, "stop": 100.0, "num": 3, "scale": "log"}}))
+    assert cfg.n_members == 18 and cfg.chunk_size == 4
+    np.testing.assert_allclose(cfg.grid["x0"], [1.0, 10.0, 100.0], rtol=1e-15)
     cols = cfg.columns()
-    assert cols["omega"].tolist() == [1.0, 1.0, 1.5, 1.5, 2.0, 2.0]
-    assert cfg.parameters() == {"omega": 1.0, "zeta": 0.05, "x0": 2.0, "v0": 0.0}
+    assert cols["omega"].tolist() == [1.0] * 6 + [1.5] * 6 + [2.0] * 6
+    assert cfg.parameters() == {"omega": 1.0, "zeta": 0.05, "x0": 1.0, "v0": 2.0}
+    assert set(cols) == {"omega", "zeta", "x0"}
     ident = cfg.canonical()
     assert ident["options"]["t_end"] == 5.0 and ident["options"]["n_out"] == 201  # defaults filled
 

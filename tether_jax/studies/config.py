@@ -11,7 +11,7 @@ The schema is documented in ``docs/sweeps.md``. In short::
 
     [model]                # static options of the model (defaults in docs/sweeps.md)
     [fixed]                # parameter = number
-    [grid]                 # parameter = [v1, v2, ...] | {start, stop, num} | {values = [...]}
+    [grid]                 # parameter = [v1, ...] | {start, stop, num[, scale]} | {values = [...]}
     [dispersions]          # parameter = {dist = "uniform", low = ..., high = ...} ...
 
 A sweep has a ``[grid]`` (cartesian product, first key slowest) or ``[dispersions]``
@@ -137,13 +137,20 @@ def _grid_axis(value: Any, where: str) -> list[float]:
         keys = set(value)
         if keys == {"values"}:
             value = value["values"]
-        elif keys == {"start", "stop", "num"}:
+        elif keys in ({"start", "stop", "num"}, {"start", "stop", "num", "scale"}):
             num = _int(value["num"], f"{where}.num", 1)
             start, stop = _float(value["start"], f"{where}.start"), _float(value["stop"], f"{where}.stop")
-            return [float(v) for v in np.linspace(start, stop, num)]
+            scale = value.get("scale", "linear")
+            if scale == "linear":
+                return [float(v) for v in np.linspace(start, stop, num)]
+            if scale != "log":
+                raise _err(f"{where}.scale must be 'linear' or 'log', got {scale!r}")
+            if start <= 0 or stop <= 0:
+                raise _err(f"{where}: a log-scaled axis needs start > 0 and stop > 0")
+            return [float(v) for v in np.geomspace(start, stop, num)]
         else:
             raise _err(f"{where} must be a list of numbers, {{values = [...]}} or "
-                       f"{{start = a, stop = b, num = n}}; got keys {sorted(keys)}")
+                       f"{{start = a, stop = b, num = n[, scale = 'log']}}; got keys {sorted(keys)}")
     if not isinstance(value, list) or not value:
         raise _err(f"{where} must be a non-empty list of numbers, got {value!r}")
     return [_float(v, f"{where}[{i}]") for i, v in enumerate(value)]

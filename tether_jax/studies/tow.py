@@ -1,6 +1,7 @@
 """Sweep summaries of the slosh tow (:mod:`tether_jax.tow`) and its sweep model ``tow``.
 
-Per member: the peak swings ``max_abs_theta``, ``max_abs_alpha``, ``max_abs_phi`` [rad],
+Per member: the peak swings ``max_abs_theta``, ``max_abs_alpha``, ``max_abs_phi`` and of the
+debris attitude ``max_abs_attitude`` (``theta + alpha``, orbital frame) [rad],
 the minimum tension ``min_tension`` [N], the ``slack`` flag (tension ``<= 0`` at some save
 time), the minimum tug-debris distance ``min_tug_debris_distance`` [m] (tug to the
 debris' centre of mass, orbital frame), the solver's ``num_steps`` and ``success``; with
@@ -34,7 +35,8 @@ def tow_summaries(result, params) -> dict[str, Any]:
         params: its :class:`tether_jax.tow.TowParams`.
 
     Returns:
-        ``{"max_abs_theta", "max_abs_alpha", "max_abs_phi"`` [rad], ``"min_tension"`` [N],
+        ``{"max_abs_theta", "max_abs_alpha", "max_abs_phi"``, ``"max_abs_attitude"`` (the
+        debris attitude ``theta + alpha`` in the orbital frame) [rad], ``"min_tension"`` [N],
         ``"slack"``, ``"min_tug_debris_distance"`` [m], ``"num_steps"``, ``"success"}``.
     """
     from ..tow import relative_positions
@@ -46,6 +48,7 @@ def tow_summaries(result, params) -> dict[str, Any]:
         "max_abs_theta": peak[0],
         "max_abs_alpha": peak[1],
         "max_abs_phi": peak[2],
+        "max_abs_attitude": jnp.max(jnp.abs(result.q[:, 0] + result.q[:, 1])),
         "min_tension": result.min_tension,
         "slack": result.slack,
         "min_tug_debris_distance": jnp.min(dist),
