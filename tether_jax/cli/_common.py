@@ -37,7 +37,7 @@ def finite_float(name: str, lo: float | None = None, hi: float | None = None, *,
 def check_range(name: str, value: float, lo: float | None = None, hi: float | None = None, *,
                 lo_open: bool = False, exc: type[Exception] = CliError) -> float:
     """Raise ``exc`` naming ``name`` unless ``value`` is finite and inside the range."""
-    rng = f"{'(' if lo_open else '['}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}]"
+    rng = f"{'(' if lo_open else '['}{'-inf' if lo is None else f'{lo:g}'}, {'inf)' if hi is None else f'{hi:g}]'}"
     if not math.isfinite(value):
         raise exc(f"{name} must be finite, in {rng}; got {value}")
     if lo is not None and (value < lo or (lo_open and value == lo)):

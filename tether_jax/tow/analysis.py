@@ -153,7 +153,7 @@ def _newton_from(params, guesses, model):
     f = lambda q, _: lg.generalised_force_residual(m.lagrangian, m.force, q, jnp.zeros(3))
 
     def one(q0):
-        sol = optx.root_find(f, optx.Newton(rtol=1e-13, atol=1e-13), q0, max_steps=60,
+        sol = optx.root_find(f, optx.Newton(rtol=1e-12, atol=1e-12), q0, max_steps=60,
                              throw=False)
         q = sol.value
         res = jnp.max(jnp.abs(f(q, None)))
@@ -179,8 +179,11 @@ def equilibria(params: TowParams, model: str = "paper") -> dict[str, list[dict]]
 
     Newton's method (optimistix) on the generalised forces, started from a grid of
     guesses (alpha over [-pi/2, pi/2], theta and phi in {0, +-0.7, pi}) plus the
-    approximation (30); converged roots (residual below 1e-9 of the force scale) are
-    wrapped to (-pi, pi] and de-duplicated.
+    approximation (30); converged roots (residual below 1e-9 of the force scale
+    ``F l1 + w0^2 M l1^2``) are wrapped to (-pi, pi] and de-duplicated. In the ``exact``
+    model the near-straight solution is offset from zero by O(l1 / r) (the octupole of
+    the exact field exerts a torque ~ sum m_i x_i^3 on the aligned bodies), and the
+    symmetric pair is slightly asymmetric for the same reason.
 
     Not jit-compatible (the number of solutions varies); everything it calls is.
 
@@ -190,13 +193,14 @@ def equilibria(params: TowParams, model: str = "paper") -> dict[str, list[dict]]
         configurations (alpha in (-pi/2, pi/2], |theta| < pi/2, |phi| < pi/2), sorted by
         alpha; ``other_equilibria`` the flipped ones (theta, phi or alpha + pi).
     """
-    qs, res, ok = _newton_from(params, _guesses(params), model)
-    qs, res, ok = np.asarray(_wrap(qs)), np.asarray(res), np.asarray(ok)
+    qs, res, _ = _newton_from(params, _guesses(params), model)
+    qs, res = np.asarray(_wrap(qs)), np.asarray(res)
     force_scale = float(np.abs(params.F) * params.l1 + params.orbital_rate**2
                         * params.total_mass * params.l1**2 + 1e-30)
     found: list[np.ndarray] = []
-    for q, r, k in zip(qs, res, ok, strict=True):
-        if not (k and np.isfinite(r) and r <= 1e-9 * force_scale):
+    for q, r in zip(qs, res, strict=True):
+        # accept on the residual: Newton may stop a hair short of its step tolerance
+        if not (np.isfinite(r) and r <= 1e-9 * force_scale):
             continue
         if any(np.max(np.abs(np.asarray(_wrap(jnp.asarray(q - f))))) < 1e-6 for f in found):
             continue

@@ -46,7 +46,7 @@ def check_value(name: str, value) -> None:
     v = _concrete(value)
     if v is None:
         return
-    rng = f"{'(' if lo_open else '['}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}]"
+    rng = f"{'(' if lo_open else '['}{'-inf' if lo is None else f'{lo:g}'}, {'inf)' if hi is None else f'{hi:g}]'}"
     bad = ~np.isfinite(v)
     if lo is not None:
         bad |= (v <= lo) if lo_open else (v < lo)

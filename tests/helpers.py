@@ -1,0 +1,14 @@
+import json
+import pathlib
+
+import pytest
+
+SHARED = pathlib.Path(__file__).resolve().parents[1].parent / "shared"
+
+
+def shared_json(relpath: str) -> dict:
+    """A reference file from ../shared (skip the test cleanly when it is absent)."""
+    path = SHARED / relpath
+    if not path.exists():
+        pytest.skip(f"reference {relpath} not available (../shared absent)")
+    return json.loads(path.read_text())
