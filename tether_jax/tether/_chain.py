@@ -232,7 +232,7 @@ class BeadChain(eqx.Module):
         tail = jnp.where(j == config.first, 0, j - 1)
         dr = y.position[1:] - y.position[tail]
         dv = y.velocity[1:] - y.velocity[tail]
-        dr_safe = jnp.where(active[:, None], dr, jnp.array([0.0, 0.0, 1.0]))
+        dr_safe = jnp.where(active[:, None], dr, jnp.array([[0.0, 0.0, 1.0]]))
         length = jnp.linalg.norm(dr_safe, axis=-1)
         e = dr_safe / length[:, None]
         return j, active, tail, dr, dv, length, e
@@ -299,7 +299,7 @@ class BeadChain(eqx.Module):
         acc = a_ext + force / masses[:, None]
         slot = jnp.arange(n)
         on_reel = (slot > 0) & (slot < config.first)
-        acc = jnp.where(on_reel[:, None], acc[0], acc)
+        acc = jnp.where(on_reel[:, None], acc[0][None], acc)
         return tension, acc
 
     def vector_field(self, t, y: ChainState, config: ChainConfig) -> ChainState:

@@ -160,9 +160,9 @@ def insert_bead(model: BeadChain, y: ChainState, config: ChainConfig
     v_new = V1 + lam * W + (M1 - m) * u / M1 * e
     slot = jnp.arange(n)
     # unit vectors of the (old = new) segments into each deployed slot
-    prev = jnp.where((slot == s)[:, None], R1, jnp.roll(P, 1, axis=0))
+    prev = jnp.where((slot == s)[:, None], R1[None], jnp.roll(P, 1, axis=0))
     dd = P - prev
-    dd = jnp.where((slot >= s)[:, None], dd, jnp.array([0.0, 0.0, 1.0]))
+    dd = jnp.where((slot >= s)[:, None], dd, jnp.array([[0.0, 0.0, 1.0]]))
     ehat = dd / jnp.linalg.norm(dd, axis=-1, keepdims=True)
 
     def correct(v_prev, inp):
@@ -174,8 +174,8 @@ def insert_bead(model: BeadChain, y: ChainState, config: ChainConfig
 
     _, v_corr = jax.lax.scan(correct, v_new, (slot, ehat, V))
     reel = (slot < s - 1)[:, None]
-    pos = jnp.where(reel, r1, jnp.where((slot == s - 1)[:, None], r_new, P))
-    vel = jnp.where(reel, v1, jnp.where((slot == s - 1)[:, None], v_new, v_corr))
+    pos = jnp.where(reel, r1[None], jnp.where((slot == s - 1)[:, None], r_new[None], P))
+    vel = jnp.where(reel, v1[None], jnp.where((slot == s - 1)[:, None], v_new[None], v_corr))
     new_config = ChainConfig(s - 1, M1 - m, config.tension_control, config.phase)
     return ChainState(pos, vel), new_config
 

@@ -63,8 +63,8 @@ def _one(model: BeadChain, t, y: ChainState, config: ChainConfig, frame: str):
     # chain deviation from the segment P1-PN
     p1, pn = y.position[0], y.position[-1]
     seg = pn - p1
-    s = jnp.clip((y.position - p1) @ seg / jnp.dot(seg, seg), 0.0, 1.0)
-    dist = jnp.linalg.norm(y.position - (p1 + s[:, None] * seg), axis=-1)
+    s = jnp.clip((y.position - p1[None]) @ seg / jnp.dot(seg, seg), 0.0, 1.0)
+    dist = jnp.linalg.norm(y.position - (p1[None] + s[:, None] * seg[None]), axis=-1)
     slot = jnp.arange(n)
     interior = (slot >= config.first) & (slot < n - 1)
     d = jnp.max(jnp.where(interior, dist, 0.0))

@@ -85,7 +85,7 @@ def radial_chain(r1, v1, num_points: int, length) -> ChainState:
     u = r1 / rn
     k = 1.0 - jnp.arange(num_points) * length / ((num_points - 1) * rn)
     dv = (1.0 - k) * jnp.dot(v1, u)
-    return ChainState(k[:, None] * r1, k[:, None] * v1 + dv[:, None] * u)
+    return ChainState(k[:, None] * r1[None], k[:, None] * v1[None] + dv[:, None] * u[None])
 
 
 def pushed_capsule(r1, v1, l0, l0_rate, alpha_deg):
