@@ -101,8 +101,8 @@ def test_kepler_round_trip():
     raan = jax.random.uniform(k[3], (n,), minval=0.0, maxval=6.2)
     argp = jax.random.uniform(k[4], (n,), minval=0.0, maxval=6.2)
     nu = jax.random.uniform(k[5], (n,), minval=0.0, maxval=6.2)
-    r, v = env.kepler_to_rv(hp, ha, inc, raan, argp, nu)
-    el = env.rv_to_kepler(r, v)
+    r, v = jax.jit(env.kepler_to_rv)(hp, ha, inc, raan, argp, nu)
+    el = jax.jit(env.rv_to_kepler)(r, v)
     np.testing.assert_allclose(el.perigee_height, hp, rtol=0, atol=1e-5)
     np.testing.assert_allclose(el.apogee_height, ha, rtol=0, atol=1e-5)
     for got, want in ((el.inclination, inc), (el.raan, raan), (el.arg_perigee, argp),

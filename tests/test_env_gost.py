@@ -133,7 +133,7 @@ def test_density_is_largest_near_bulge_apex_and_grads_finite():
     pts = jnp.concatenate([d * (env.WGS84_A + hs), jnp.array([[0, 0, 6.9e6], [0, 0, -6.9e6]])])
     anti = -env.eci_to_ecef(env.sun_direction_eci(t), t) * 6.9e6
     pts = jnp.concatenate([pts, anti[None]])
-    g = jax.vmap(jax.grad(lambda x: jnp.log(atm.density(x, t))))(pts)
+    g = jax.jit(jax.vmap(jax.grad(lambda x: jnp.log(atm.density(x, t)))))(pts)
     assert bool(jnp.all(jnp.isfinite(g)))
     gt = jax.grad(lambda s: atm.density(pts[0], s))(t)
     assert bool(jnp.isfinite(gt))

@@ -53,7 +53,7 @@ def test_j2_closed_form_matches_autodiff_of_potential():
         return g.mu / rn * (1.0 - g.j2 * (g.radius / rn) ** 2 * (3 * s * s - 1) / 2)
 
     r = _points()
-    np.testing.assert_allclose(g.acceleration(r), jax.vmap(jax.grad(potential))(r),
+    np.testing.assert_allclose(g.acceleration(r), jax.jit(jax.vmap(jax.grad(potential)))(r),
                                rtol=1e-13, atol=1e-15)
 
 
@@ -123,15 +123,15 @@ def test_unnormalised_gfc_is_converted(tmp_path):
 def test_spherical_harmonics_equal_gradient_of_their_potential():
     g = env.SphericalHarmonicGravity.from_field(env.egm96())
     r = _points(100)
-    np.testing.assert_allclose(g.acceleration(r), jax.vmap(jax.grad(g.potential))(r),
+    np.testing.assert_allclose(g.acceleration(r), jax.jit(jax.vmap(jax.grad(g.potential)))(r),
                                rtol=1e-12, atol=1e-14)
 
 
 def test_gradients_finite_everywhere_including_poles():
     g = env.SphericalHarmonicGravity.from_field(env.egm96())
     r = _points(100)
-    jac = jax.vmap(jax.jacfwd(g.acceleration))(r)
-    jac_rev = jax.vmap(jax.jacrev(g.acceleration))(r)
+    jac = jax.jit(jax.vmap(jax.jacfwd(g.acceleration)))(r)
+    jac_rev = jax.jit(jax.vmap(jax.jacrev(g.acceleration)))(r)
     assert bool(jnp.all(jnp.isfinite(jac))) and bool(jnp.all(jnp.isfinite(jac_rev)))
     np.testing.assert_allclose(jac, jac_rev, rtol=1e-10, atol=1e-18)
     # gravity-gradient tensor: symmetric, trace-free (Laplace) at 8x8

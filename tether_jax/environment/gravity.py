@@ -8,6 +8,7 @@ wraps the ECI <-> ECEF rotation for callers that integrate in ECI.
 import abc
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
@@ -116,39 +117,53 @@ def _lift(x, ndim: int):
     return x.reshape((1,) * (ndim - x.ndim) + x.shape)
 
 
-def _vw(r: Float[Array, "... 3"], radius, nmax: int):
+def _vw(r: Float[Array, "p 3"], radius, nmax: int):
     """Fully normalised V_nm, W_nm (Montenbruck & Gill 3.29-3.30, normalised), n, m <= nmax+1.
 
-    Returns arrays shaped ``(..., nmax + 2, nmax + 2)`` indexed ``[..., n, m]``.
+    ``r`` is a flat batch ``(p, 3)``; returns arrays shaped ``(nmax + 2, nmax + 2, p)``
+    indexed ``[n, m, point]`` (points last, so that XLA vectorises over them). One
+    ``lax.scan`` step per degree, vectorised over the order m.
     """
     a, b, diag, *_ = _recursion_tables(nmax)
     n1 = nmax + 2
-    r2 = jnp.sum(r * r, axis=-1)
+    x, y, z = r[:, 0], r[:, 1], r[:, 2]
+    r2 = x * x + y * y + z * z
     rho = radius / r2
-    xt, yt, zt = (r[..., 0] * rho)[..., None], (r[..., 1] * rho)[..., None], \
-        (r[..., 2] * rho)[..., None]
-    rt = (radius * rho)[..., None]
-    nd = r.ndim  # the V/W rows have shape (..., n1): r.ndim axes
-    a, b, diag = _lift(a, nd + 1), _lift(b, nd + 1), jnp.asarray(diag)
-    eye = _lift(np.eye(n1), nd + 1)
-    v00 = radius / jnp.sqrt(r2)
-    vs = [v00[..., None] * eye[..., 0, :]]
-    ws = [jnp.zeros_like(vs[0])]
-    for n in range(1, n1):
-        vd = vs[n - 1][..., n - 1 : n]  # V_{n-1,n-1}, shape (..., 1)
-        wd = ws[n - 1][..., n - 1 : n]
-        v_diag = diag[n] * (xt * vd - yt * wd)
-        w_diag = diag[n] * (xt * wd + yt * vd)
-        an, en = a[..., n, :], eye[..., n, :]
-        vn = an * zt * vs[n - 1] + v_diag * en
-        wn = an * zt * ws[n - 1] + w_diag * en
-        if n >= 2:
-            bn = b[..., n, :]
-            vn = vn - bn * rt * vs[n - 2]
-            wn = wn - bn * rt * ws[n - 2]
-        vs.append(vn)
-        ws.append(wn)
-    return jnp.stack(vs, axis=-2), jnp.stack(ws, axis=-2)
+    xt, yt, zt, rt = x * rho, y * rho, z * rho, radius * rho
+    eye = np.eye(n1)
+    v0 = jnp.zeros((n1,) + x.shape).at[0].set(radius / jnp.sqrt(r2))
+    w0 = jnp.zeros_like(v0)
+
+    def step(carry, coef):
+        v1, v2, w1, w2 = carry
+        an, bn, dn, en, prev = coef  # an, bn: (n1,); dn: scalar; en, prev: one-hot (n1,)
+        vd = jnp.sum(v1 * prev[:, None], axis=0)  # V_{n-1, n-1}
+        wd = jnp.sum(w1 * prev[:, None], axis=0)
+        v_diag = dn * (xt * vd - yt * wd)
+        w_diag = dn * (xt * wd + yt * vd)
+        vn = an[:, None] * zt[None] * v1 - bn[:, None] * rt[None] * v2 + en[:, None] * v_diag[None]
+        wn = an[:, None] * zt[None] * w1 - bn[:, None] * rt[None] * w2 + en[:, None] * w_diag[None]
+        return (vn, v1, wn, w1), (vn, wn)
+
+    coefs = (jnp.asarray(a[1:]), jnp.asarray(b[1:]), jnp.asarray(diag[1:]),
+             jnp.asarray(eye[1:]), jnp.asarray(eye[:-1]))
+    _, (vs, ws) = jax.lax.scan(step, (v0, jnp.zeros_like(v0), w0, jnp.zeros_like(w0)), coefs)
+    return jnp.concatenate([v0[None], vs]), jnp.concatenate([w0[None], ws])
+
+
+def _blocked(fn, r: Float[Array, "... 3"], out_tail: tuple[int, ...], block: int):
+    """Apply ``fn: (p, 3) -> (p, *out_tail)`` in blocks of ``block`` points (``lax.map``)."""
+    batch = r.shape[:-1]
+    flat = r.reshape(-1, 3)
+    p = flat.shape[0]
+    if p <= block:
+        return fn(flat).reshape(batch + out_tail)
+    k = -(-p // block)
+    pad = k * block - p
+    # pad with a harmless point (not the origin) so no NaN reaches the gradient
+    padded = jnp.concatenate([flat, jnp.broadcast_to(jnp.array([7e6, 0.0, 0.0]), (pad, 3))])
+    out = jax.lax.map(fn, padded.reshape(k, block, 3))
+    return out.reshape((k * block,) + out_tail)[:p].reshape(batch + out_tail)
 
 
 class SphericalHarmonicGravity(AbstractGravity):
@@ -167,12 +182,16 @@ class SphericalHarmonicGravity(AbstractGravity):
         c: Cbar_nm, shape ``(degree+1, degree+1)`` indexed ``[n, m]`` (zero above m > n);
             ``c[0, 0]`` is the central term (1).
         s: Sbar_nm, same shape.
+        block_size: batches larger than this are evaluated in blocks of this many points
+            (``lax.map``), which keeps the work arrays in cache on a CPU (256 is ~10x faster
+            than one block at 1e5 points); use a large value on a GPU [static].
     """
 
     mu: Float[Array, ""] = eqx.field(converter=jnp.asarray)
     radius: Float[Array, ""] = eqx.field(converter=jnp.asarray)
     c: Float[Array, "n1 n1"] = eqx.field(converter=jnp.asarray)
     s: Float[Array, "n1 n1"] = eqx.field(converter=jnp.asarray)
+    block_size: int = eqx.field(static=True, default=256)
 
     def __check_init__(self):
         if self.c.ndim != 2 or self.c.shape[0] != self.c.shape[1] or self.s.shape != self.c.shape:
@@ -180,6 +199,8 @@ class SphericalHarmonicGravity(AbstractGravity):
                              f"got {self.c.shape} and {self.s.shape}.")
         check_positive("mu", self.mu)
         check_positive("radius", self.radius)
+        if self.block_size < 1:
+            raise ValueError(f"`block_size` must be >= 1, got {self.block_size}.")
 
     @property
     def degree(self) -> int:
@@ -187,14 +208,15 @@ class SphericalHarmonicGravity(AbstractGravity):
         return self.c.shape[0] - 1
 
     @classmethod
-    def from_field(cls, field, degree: int | None = None, order: int | None = None
-                   ) -> "SphericalHarmonicGravity":
+    def from_field(cls, field, degree: int | None = None, order: int | None = None, *,
+                   block_size: int = 256) -> "SphericalHarmonicGravity":
         """Truncate a :class:`~tether_jax.environment.GravityField` to ``degree``/``order``.
 
         Args:
             field: coefficient set (e.g. :func:`~tether_jax.environment.egm96`).
             degree: maximum degree n (default: all of the field).
             order: maximum order m (default: ``degree``).
+            block_size: see the class attributes.
 
         Raises:
             ValueError: if ``degree`` or ``order`` is negative or beyond the field.
@@ -209,36 +231,39 @@ class SphericalHarmonicGravity(AbstractGravity):
         keep = np.arange(degree + 1)[None, :] <= order
         c = jnp.asarray(field.c)[: degree + 1, : degree + 1] * keep
         s = jnp.asarray(field.s)[: degree + 1, : degree + 1] * keep
-        return cls(mu=field.mu, radius=field.radius, c=c, s=s)
+        return cls(mu=field.mu, radius=field.radius, c=c, s=s, block_size=block_size)
+
+    def _acceleration_flat(self, r: Float[Array, "p 3"]) -> Float[Array, "p 3"]:
+        nmax = self.degree
+        _, _, _, up, down, zf = _recursion_tables(nmax)
+        v, w = _vw(r, self.radius, nmax)  # (n1, n1, p)
+        v1, w1 = v[1:], w[1:]  # degree n+1 for n = 0..nmax
+        vu, wu = v1[:, 1:], w1[:, 1:]  # order m+1
+        vz, wz = v1[:, : nmax + 1], w1[:, : nmax + 1]  # order m
+        pad = ((0, 0), (1, 0), (0, 0))
+        vd, wd = jnp.pad(v1[:, :nmax], pad), jnp.pad(w1[:, :nmax], pad)  # order m-1 (0 at m=0)
+        c, s = self.c[..., None], self.s[..., None]
+        up, down, zf = up[..., None], down[..., None], zf[..., None]
+        ax = jnp.sum(up * (-c * vu - s * wu) + down * (c * vd + s * wd), axis=(0, 1))
+        ay = jnp.sum(up * (-c * wu + s * vu) + down * (-c * wd + s * vd), axis=(0, 1))
+        az = jnp.sum(zf * (-c * vz - s * wz), axis=(0, 1))
+        return jnp.stack([ax, ay, az], axis=-1) * (self.mu / self.radius**2)
 
     def acceleration(self, r_ecef):
         r = jnp.asarray(r_ecef, dtype=float)
+        return _blocked(self._acceleration_flat, r, (3,), self.block_size)
+
+    def _potential_flat(self, r: Float[Array, "p 3"]) -> Float[Array, " p"]:
         nmax = self.degree
-        _, _, _, up, down, zf = _recursion_tables(nmax)
         v, w = _vw(r, self.radius, nmax)
-        v1, w1 = v[..., 1:, :], w[..., 1:, :]  # degree n+1 for n = 0..nmax
-        vu, wu = v1[..., : nmax + 1, 1:], w1[..., : nmax + 1, 1:]  # order m+1
-        vz, wz = v1[..., : nmax + 1, : nmax + 1], w1[..., : nmax + 1, : nmax + 1]  # order m
-        pad = [(0, 0)] * (v1.ndim - 1) + [(1, 0)]
-        vd = jnp.pad(v1[..., : nmax + 1, :nmax], pad)  # order m-1 (zero for m = 0)
-        wd = jnp.pad(w1[..., : nmax + 1, :nmax], pad)
-        nd = v.ndim
-        up, down, zf = _lift(up, nd), _lift(down, nd), _lift(zf, nd)
-        c, s = _lift(self.c, nd), _lift(self.s, nd)
-        ax = up * (-c * vu - s * wu) + down * (c * vd + s * wd)
-        ay = up * (-c * wu + s * vu) + down * (-c * wd + s * vd)
-        az = zf * (-c * vz - s * wz)
-        acc = jnp.stack([jnp.sum(q, axis=(-2, -1)) for q in (ax, ay, az)], axis=-1)
-        return self.mu / self.radius**2 * acc
+        vv, ww = v[: nmax + 1, : nmax + 1], w[: nmax + 1, : nmax + 1]
+        c, s = self.c[..., None], self.s[..., None]
+        return self.mu / self.radius * jnp.sum(c * vv + s * ww, axis=(0, 1))
 
     def potential(self, r_ecef: Float[ArrayLike, "... 3"]) -> Float[Array, "..."]:
         """Gravitational potential U [m^2/s^2] (positive, ``mu/r`` for the central term)."""
         r = jnp.asarray(r_ecef, dtype=float)
-        nmax = self.degree
-        v, w = _vw(r, self.radius, nmax)
-        vv, ww = v[..., : nmax + 1, : nmax + 1], w[..., : nmax + 1, : nmax + 1]
-        c, s = _lift(self.c, v.ndim), _lift(self.s, v.ndim)
-        return self.mu / self.radius * jnp.sum(c * vv + s * ww, axis=(-2, -1))
+        return _blocked(self._potential_flat, r, (), self.block_size)
 
 
 def j2_from_c20(c20bar) -> float:
