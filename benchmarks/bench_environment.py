@@ -2,7 +2,7 @@
 
 Measures, for ``--points`` random LEO points (default 1e5) in one jitted call each:
 8x8 EGM96 gravity, J2 gravity, point-mass gravity, GOST R 25645.166-2004 density (with the
-Sun direction and geodetic altitude), Vallado density, and the 8x8 gravity Jacobian.
+Sun direction and geodetic altitude) and Vallado density.
 Compile time is reported separately; the throughput is the best of ``--repeat`` calls.
 
     python benchmarks/bench_environment.py [--points 100000] [--repeat 5] [--json]
@@ -56,8 +56,6 @@ def main() -> None:
         "density_gost": (jax.jit(lambda m, x, s: m.density(x, s)), (gost, r, t)),
         "density_vallado": (jax.jit(lambda m, x, s: m.density(x, s)),
                             (env.vallado_atmosphere(), r, t)),
-        "gravity_egm96_8x8_jacobian": (
-            jax.jit(lambda m, x: jax.vmap(jax.jacfwd(m.acceleration))(x)), (sh8, r)),
     }
     results = {}
     for name, (fn, fargs) in cases.items():

@@ -195,3 +195,34 @@ def test_optional_pymsis_spread():
     r = jnp.stack([env.WGS84_A + h * 1e3, 0 * h, 0 * h], axis=-1)
     ratio = np.asarray(atm.density(r, t)) / msis
     assert np.all((ratio > 0.5) & (ratio < 2.0))
+
+
+def test_spread_against_shared_nrlmsise00_values():
+    """GOST vs the NRLMSISE-00 densities of shared/data (pymsis run offline, F10.7 = 150, Ap = 12).
+
+    Measured: noon (lat 0, lon 0, 2000-03-20 12 UT) within 6 %, the lat/lon/UT mean within
+    3.4 % (200-500 km); vs NRLMSIS 2.1 noon within 14 %. Tolerances leave a margin.
+    """
+    rows = _read(REF_DIR / "reference_values_F150_Ap12.csv")
+    h = np.array([_num(r[0]) for r in rows])
+    noon = np.array([_num(r[1]) for r in rows])
+    mean = np.array([_num(r[3]) for r in rows])
+    atm = env.GOSTAtmosphere(f107=150.0, f81=150.0, kp=env.ap_to_kp(12.0))
+    t = env.utc_to_j2000_seconds("2000-03-20T12:00:00Z")
+    r = jnp.stack([env.WGS84_A + h * 1e3, 0 * h, 0 * h], axis=-1)
+    np.testing.assert_allclose(atm.density(r, t), noon, rtol=0.08)
+    # the crude mean of the reference: lon 0..330 step 30, lat -60..60 step 30, 8 UT times
+    t0 = env.utc_to_j2000_seconds("2000-03-20T00:00:00Z")
+    lat, lon, ut = np.meshgrid(np.radians(np.arange(-60, 61, 30)),
+                               np.radians(np.arange(0, 360, 30)), np.arange(8) * 3 * 3600.0,
+                               indexing="ij")
+    e2 = env.WGS84_F * (2 - env.WGS84_F)
+    n = env.WGS84_A / np.sqrt(1 - e2 * np.sin(lat) ** 2)
+    hh = h[:, None, None, None] * 1e3
+    pts = np.stack([(n + hh) * np.cos(lat) * np.cos(lon), (n + hh) * np.cos(lat) * np.sin(lon),
+                    (n * (1 - e2) + hh) * np.sin(lat)], axis=-1)
+    tt = np.broadcast_to(t0 + ut, pts.shape[:-1])
+    rho = np.asarray(jax.jit(lambda x, s: atm.density(x, s))(jnp.asarray(pts), jnp.asarray(tt)))
+    w = np.broadcast_to(np.cos(lat), rho.shape)
+    gost_mean = np.sum(rho * w, axis=(1, 2, 3)) / np.sum(w, axis=(1, 2, 3))
+    np.testing.assert_allclose(gost_mean, mean, rtol=0.06)
