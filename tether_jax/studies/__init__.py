@@ -24,6 +24,7 @@ from .dispersions import (
     TruncatedNormal as TruncatedNormal,
     Uniform as Uniform,
 )
+from . import deploy as _deploy  # noqa: F401  (registers the "deploy" sweep model)
 from . import tow as _tow  # noqa: F401  (registers the "tow" sweep model)
 from .models import (
     get_model as get_model,

@@ -299,6 +299,7 @@ def run_config(
     out_dir: str | os.PathLike | None = None,
     progress: bool = True,
     devices: Sequence[jax.Device] | None = None,
+    partition: str = "auto",
 ) -> SweepResult:
     """Run the sweep described by ``cfg`` with :func:`tether_jax.studies.run_sweep`.
 
@@ -318,4 +319,5 @@ def run_config(
     if cfg.grid is not None:
         attrs["grid_axes"] = list(cfg.grid)
     return run_sweep(sweep_function(cfg), cols, chunk_size=cfg.chunk_size, out_dir=out_dir,
-                     identity=cfg.canonical(), attrs=attrs, progress=progress, devices=devices)
+                     identity=cfg.canonical(), attrs=attrs, progress=progress, devices=devices,
+                     partition=partition)

@@ -9,7 +9,9 @@ Built in:
 
 - ``oscillator``: a damped harmonic oscillator, the toy model used by the tests and the
   benchmark (cheap, with an exact solution);
-- ``tow``: the slosh tow (:mod:`tether_jax.tow`), see :mod:`tether_jax.studies.tow`.
+- ``tow``: the slosh tow (:mod:`tether_jax.tow`), see :mod:`tether_jax.studies.tow`;
+- ``deploy``: tether deployment, scenario 1 (:mod:`tether_jax.tether`), see
+  :mod:`tether_jax.studies.deploy`.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ class Option:
         choices: allowed values (strings), or ``None``.
         lo: smallest allowed value (numbers), or ``None``.
         lo_open: whether ``lo`` itself is excluded.
+        hi: largest allowed value (numbers), or ``None``.
         doc: one-line meaning with its unit.
     """
 
@@ -43,6 +46,7 @@ class Option:
     choices: tuple[str, ...] | None = None
     lo: float | None = None
     lo_open: bool = False
+    hi: float | None = None
 
     def check(self, value: Any, where: str) -> Any:
         """``value`` converted to ``kind``, or ``ValueError`` naming ``where``."""
@@ -64,6 +68,8 @@ class Option:
             raise ValueError(f"{where} must be finite, got {value!r}")
         if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
             raise ValueError(f"{where} must be {'>' if self.lo_open else '>='} {self.lo:g}, got {value!r}")
+        if self.hi is not None and value > self.hi:
+            raise ValueError(f"{where} must be <= {self.hi:g}, got {value!r}")
         return value
 
 

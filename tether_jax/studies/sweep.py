@@ -31,6 +31,7 @@ import math
 import os
 import sys
 import time
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -71,6 +72,8 @@ class SweepResult:
         n_chunks: chunks in the sweep.
         n_resumed: chunks read back from ``out_dir`` instead of computed.
         n_devices: devices the batch axis was sharded over.
+        partition: ``"shard_map"`` or ``"gspmd"`` (see :func:`run_sweep`); ``None`` when
+            every chunk was resumed.
         compile_s: wall time of tracing + compiling the chunk program [s] (0 if none).
         run_s: wall time spent computing chunks after compilation [s].
         path: the final netCDF file, or ``None`` without ``out_dir``.
@@ -82,6 +85,7 @@ class SweepResult:
     n_chunks: int
     n_resumed: int
     n_devices: int
+    partition: str | None
     compile_s: float
     run_s: float
     path: Path | None
@@ -248,9 +252,10 @@ def failed_members(dataset) -> list[dict[str, Any]]:
 class _ChunkProgram:
     """The compiled, sharded, vmapped chunk function; compiled on first use."""
 
-    def __init__(self, fn, static, treedef, names, padded, devices):
+    def __init__(self, fn, static, treedef, names, padded, devices, partition):
         self.fn, self.static, self.treedef, self.names = fn, static, treedef, names
-        self.padded = padded
+        self.padded, self.n_devices = padded, len(devices)
+        self.requested, self.partition = partition, None
         mesh = Mesh(np.asarray(devices, dtype=object), ("batch",))
         self.sharding = NamedSharding(mesh, PartitionSpec("batch"))
         self.compiled = None
@@ -279,18 +284,37 @@ class _ChunkProgram:
     def _place(self, host: np.ndarray) -> jax.Array:
         return jax.make_array_from_callback(host.shape, self.sharding, lambda idx: host[idx])
 
+    def _compile(self, leaves, partition: str):
+        spec = PartitionSpec("batch")
+        fn = self._call
+        if partition == "shard_map":
+            fn = jax.shard_map(fn, mesh=self.sharding.mesh, in_specs=spec, out_specs=spec,
+                               check_vma=False)
+        jitted = jax.jit(fn, in_shardings=self.sharding, out_shardings=self.sharding)
+        return jitted.lower(leaves).compile()
+
     def __call__(self, host_leaves: list[np.ndarray]) -> dict[str, np.ndarray]:
         leaves = [self._place(h) for h in host_leaves]
         if self.compiled is None:
             t0 = time.perf_counter()
-            # shard_map: every device runs its own vmapped solve on its slice of the chunk,
-            # so the batched while-loop of an adaptive solver never synchronises devices
-            # (a plain sharded jit would all-reduce the loop condition at every step).
-            spec = PartitionSpec("batch")
-            local = jax.shard_map(self._call, mesh=self.sharding.mesh, in_specs=spec,
-                                  out_specs=spec, check_vma=False)
-            jitted = jax.jit(local, in_shardings=self.sharding, out_shardings=self.sharding)
-            self.compiled = jitted.lower(leaves).compile()
+            mode = self.requested
+            if mode == "auto":
+                mode = "gspmd" if self.n_devices == 1 else "shard_map"
+            if mode == "shard_map" and self.requested == "auto":
+                try:
+                    self.compiled = self._compile(leaves, "shard_map")
+                except Exception as e:  # a library that does not trace under shard_map
+                    warnings.warn(
+                        f"sweep: the chunk function does not compile under shard_map "
+                        f"({type(e).__name__}: {str(e).splitlines()[0][:200]}); falling back "
+                        "to a sharded jit, whose batched solver loop synchronises the devices "
+                        "at every step.",
+                        RuntimeWarning, stacklevel=3,
+                    )
+                    mode = "gspmd"
+            if self.compiled is None:
+                self.compiled = self._compile(leaves, mode)
+            self.partition = mode
             self.compile_s = time.perf_counter() - t0
         out = self.compiled(leaves)
         if jax.process_count() > 1:  # gather the shards held by other hosts
@@ -339,6 +363,7 @@ def run_sweep(
     attrs: Mapping[str, Any] | None = None,
     progress: bool = True,
     devices: Sequence[jax.Device] | None = None,
+    partition: str = "auto",
 ) -> SweepResult:
     """Evaluate ``fn`` on every member of ``batch``, chunk by chunk, sharded over devices.
 
@@ -359,6 +384,15 @@ def run_sweep(
         attrs: extra dataset attributes (numbers or strings; other values become JSON).
         progress: show a tqdm bar over chunks on stderr.
         devices: devices to shard over; default all (:func:`default_devices`).
+        partition: how a chunk is split over several devices. ``"shard_map"``: each
+            device runs its own vmapped function on its slice (no communication, so an
+            adaptive solver's batched loop runs at each device's own pace);
+            ``"gspmd"``: one sharded ``jit`` (the compiler partitions it; the batched
+            loop's stopping test is reduced over all devices at every step);
+            ``"auto"`` (default): ``"gspmd"`` on one device, else ``"shard_map"``, falling
+            back to ``"gspmd"`` with a ``RuntimeWarning`` when the function does not
+            compile under ``shard_map`` (as of writing, lineax's solves inside diffrax
+            event root-finding do not). Results agree either way (to rounding).
 
     Returns:
         :class:`SweepResult`.
@@ -379,6 +413,8 @@ def run_sweep(
     from tqdm.auto import tqdm
 
     require_x64()
+    if partition not in ("auto", "shard_map", "gspmd"):
+        raise ValueError(f"`partition` must be 'auto', 'shard_map' or 'gspmd', got {partition!r}.")
     if not isinstance(chunk_size, int | np.integer) or isinstance(chunk_size, bool) or chunk_size < 1:
         raise ValueError(f"`chunk_size` must be a positive integer, got {chunk_size!r}.")
     columns, static, treedef, n = batch_leaves(batch)
@@ -408,7 +444,7 @@ def run_sweep(
             if not (out / MANIFEST).exists():
                 _atomic_write_bytes(out / MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode())
 
-    program = _ChunkProgram(fn, static, treedef, names, padded, devices)
+    program = _ChunkProgram(fn, static, treedef, names, padded, devices, partition)
     results: list[dict[str, np.ndarray] | None] = [None] * n_chunks
     n_resumed = 0
     if chunk_dir is not None:
@@ -485,6 +521,7 @@ def run_sweep(
             _atomic_write_dataset(dataset, path)
     return SweepResult(dataset=dataset, n_failed=n_failed, failed=failed_members(dataset),
                        n_chunks=n_chunks, n_resumed=n_resumed, n_devices=len(devices),
+                       partition=program.partition,
                        compile_s=program.compile_s, run_s=run_s, path=path)
 
 
