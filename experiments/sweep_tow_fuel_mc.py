@@ -29,22 +29,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import tether_jax  # noqa: F401  (float64)
-from tether_jax.studies import parse_config, run_config
+from tether_jax.studies import parse_config, run_config, running_proportion, wilson_interval
 
 CONFIG = Path(__file__).parent / "configs" / "sweep_tow_fuel_mc.toml"
 DESIGNS = {"paper": {"F": 0.3, "l1": 300.0}, "low_thrust": {"F": 0.02, "l1": 1000.0}}
-Z95 = 1.959963984540054
-
-
-def wilson(k: np.ndarray, n: np.ndarray, z: float = Z95):
-    """Wilson score interval of a binomial proportion: (estimate, low, high)."""
-    p = k / n
-    den = 1 + z**2 / n
-    centre = (p + z**2 / (2 * n)) / den
-    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
-    return p, np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
-
-
 def running_quantile(x: np.ndarray, q: float, ns: np.ndarray) -> np.ndarray:
     return np.array([np.quantile(x[:n], q) for n in ns])
 
@@ -83,9 +71,7 @@ def main(argv=None) -> int:
         phi = ds["max_abs_phi"].values[ok]
         n = slack.size
         summary["samples"] = int(ds.sizes["member"])
-        ns = np.unique(np.geomspace(10, n, 60).astype(int)) if n >= 10 else np.arange(1, n + 1)
-        k = np.cumsum(slack)[ns - 1]
-        p, lo, hi = wilson(k, ns)
+        ns, p, lo, hi = running_proportion(slack)
         label = f"{name}: F = {DESIGNS[name]['F']} N, l1 = {DESIGNS[name]['l1']:g} m"
         ax = axes_c[0]
         ax.fill_between(ns, lo, hi, color=colour, alpha=0.25)
@@ -97,7 +83,7 @@ def main(argv=None) -> int:
         axes_h[1].hist(phi, bins=40, color=colour, alpha=0.6, label=label)
         ax_t.scatter(ds["m3"].values[ok], ds["min_tension"].values[ok], s=4, color=colour,
                      label=label)
-        p_all, lo_all, hi_all = wilson(np.array([slack.sum()]), np.array([n]))
+        p_all, lo_all, hi_all = wilson_interval([slack.sum()], [n])
         summary["designs"][name] = {
             **DESIGNS[name],
             "failed": res.n_failed,

@@ -22,33 +22,39 @@ SCRIPT = """
 import json, sys
 import jax
 from tether_jax.studies import parse_config, run_config
-res = run_config(parse_config(json.loads(sys.argv[1])), out_dir=sys.argv[2], progress=False)
-print(json.dumps({"n_devices": res.n_devices, "jax_devices": jax.device_count(),
-                  "n_failed": res.n_failed}))
+cfg = parse_config(json.loads(sys.argv[1]))
+auto = run_config(cfg, out_dir=sys.argv[2], progress=False)
+gspmd = run_config(cfg, out_dir=sys.argv[3], progress=False, partition="gspmd")
+print(json.dumps({"n_devices": auto.n_devices, "jax_devices": jax.device_count(),
+                  "partitions": [auto.partition, gspmd.partition], "n_failed": auto.n_failed}))
 """
 
 
 def test_sharded_over_four_devices_equals_unsharded(tmp_path):
-    out = tmp_path / "sharded"
+    out, out_gspmd = tmp_path / "sharded", tmp_path / "gspmd"
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4",
                JAX_PLATFORMS="cpu")
-    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(SCRIPT), json.dumps(CONFIG),
-                           str(out)], capture_output=True, text=True, env=env, timeout=300)
+    cmd = [sys.executable, "-c", textwrap.dedent(SCRIPT), json.dumps(CONFIG), str(out),
+           str(out_gspmd)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 0, proc.stderr
     info = json.loads(proc.stdout.strip().splitlines()[-1])
     assert info["n_devices"] == 4 and info["jax_devices"] == 4
+    assert info["partitions"] == ["shard_map", "gspmd"]
 
     sharded = load_sweep(out)
+    gspmd = load_sweep(out_gspmd)
     cfg = parse_config(CONFIG)
     plain = run_config(cfg, progress=False)
-    assert plain.n_devices == 1
+    assert plain.n_devices == 1 and plain.partition == "gspmd"
     assert plain.n_failed == info["n_failed"]
-    assert sharded["success"].values.tolist() == plain.dataset["success"].values.tolist()
-    for k in ("x_final", "energy_final", "max_abs_x"):
-        # same per-member program; only the vectorised batch width differs (2 vs 8 members)
-        np.testing.assert_allclose(sharded[k].values, plain.dataset[k].values, rtol=1e-12,
-                                   atol=1e-15)
-    np.testing.assert_array_equal(sharded["num_steps"].values, plain.dataset["num_steps"].values)
+    for ds in (sharded, gspmd):
+        assert ds["success"].values.tolist() == plain.dataset["success"].values.tolist()
+        for k in ("x_final", "energy_final", "max_abs_x"):
+            # same per-member program; only the vectorised batch width differs (2 vs 8)
+            np.testing.assert_allclose(ds[k].values, plain.dataset[k].values, rtol=1e-12,
+                                       atol=1e-15)
+        np.testing.assert_array_equal(ds["num_steps"].values, plain.dataset["num_steps"].values)
 
     # chunk boundaries do not depend on the device count: 1 device resumes the 4-device run
     resumed = run_config(cfg, out_dir=out, progress=False)

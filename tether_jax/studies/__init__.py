@@ -33,6 +33,10 @@ from .models import (
     register_model as register_model,
     SweepModel as SweepModel,
 )
+from .statistics import (
+    running_proportion as running_proportion,
+    wilson_interval as wilson_interval,
+)
 from .sweep import (
     failed_members as failed_members,
     load_sweep as load_sweep,
