@@ -85,3 +85,20 @@ def test_atmosphere_no_recompile():
     f(env.ExponentialAtmosphere(2e-11, 310e3, 55e3), x)
     y = env.ExponentialAtmosphere(1e-11, 300e3, 50e3).density_eci(x, 1e5)
     assert float(y) == pytest.approx(1e-11)
+
+
+def test_orbital_environment_sums_gravity_and_drag():
+    g = env.SphericalHarmonicGravity.from_field(env.egm96())
+    atm = env.GOSTAtmosphere()
+    e = env.OrbitalEnvironment(g, atm)
+    r, v = env.kepler_to_rv(jnp.array([262e3, 300e3]), jnp.array([304e3, 300e3]), 1.096, -2.665,
+                            1.868, jnp.array([-1.868, 0.3]))
+    t = jnp.asarray(env.utc_to_j2000_seconds("1999-09-10T04:15:01.43+03:00"))
+    c = jnp.array([0.0016, 0.289])
+    a = eqx.filter_jit(lambda m, *x: m.acceleration_eci(*x))(e, t, r, v, c)
+    rho = atm.density(env.eci_to_ecef(r, t), t)
+    want = g.acceleration_eci(r, t) + env.drag_acceleration(r, v, rho, c)
+    np.testing.assert_allclose(a, want, rtol=1e-13, atol=1e-15)  # jit vs eager round-off
+    jac = jax.jacfwd(lambda x: e.acceleration_eci(t, x, v[1], 0.289))(r[1])
+    assert bool(jnp.all(jnp.isfinite(jac)))
+    assert env.OrbitalEnvironment().acceleration_eci(0.0, r, v, 0.0).shape == (2, 3)

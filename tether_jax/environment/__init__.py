@@ -15,6 +15,7 @@ from .atmosphere import (
     PiecewiseExponentialAtmosphere as PiecewiseExponentialAtmosphere,
     vallado_atmosphere as vallado_atmosphere,
 )
+from .combined import OrbitalEnvironment as OrbitalEnvironment
 from .frames import (
     day_of_year as day_of_year,
     EARTH_ROTATION_RATE as EARTH_ROTATION_RATE,

@@ -203,8 +203,8 @@ def geodetic_altitude(r_ecef: Float[ArrayLike, "... 3"]) -> Float[Array, "..."]:
     See :func:`geodetic_coordinates` for the method and accuracy.
 
     Example:
-        >>> float(geodetic_altitude(jnp.array([0.0, 0.0, 6356752.314245 + 400e3])))
-        400000.0...
+        >>> round(float(geodetic_altitude(jnp.array([0.0, 0.0, 6356752.314245 + 400e3]))), 3)
+        400000.0
     """
     return geodetic_coordinates(r_ecef)[2]
 
@@ -270,17 +270,17 @@ def kepler_to_rv(perigee_height: Float[ArrayLike, "..."], apogee_height: Float[A
         >>> r.shape, v.shape
         ((3,), (3,))
     """
-    rp = earth_radius + jnp.asarray(perigee_height, dtype=float)
-    ra = earth_radius + jnp.asarray(apogee_height, dtype=float)
+    hp, ha, inc, node, argp, nu = broadcast_arrays(
+        *(jnp.asarray(x, dtype=float) for x in (perigee_height, apogee_height, inclination, raan,
+                                                 arg_perigee, true_anomaly)))
+    rp = earth_radius + hp
+    ra = earth_radius + ha
     e = (ra - rp) / (ra + rp)
     p = 2.0 * ra * rp / (ra + rp)  # semi-latus rectum a (1 - e^2)
-    nu = jnp.asarray(true_anomaly, dtype=float)
     cn, sn = jnp.cos(nu), jnp.sin(nu)
     radius = p / (1.0 + e * cn)
     speed = jnp.sqrt(mu / p)
-    pv, qv, _ = _perifocal_to_eci(jnp.asarray(inclination, dtype=float),
-                                  jnp.asarray(raan, dtype=float),
-                                  jnp.asarray(arg_perigee, dtype=float))
+    pv, qv, _ = _perifocal_to_eci(inc, node, argp)
     r = (radius * cn)[..., None] * pv + (radius * sn)[..., None] * qv
     v = (-speed * sn)[..., None] * pv + (speed * (e + cn))[..., None] * qv
     return r, v
