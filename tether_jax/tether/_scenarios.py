@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import jax
 import jax.numpy as jnp
 
 from ..environment import MU_EARTH, WGS84_A
@@ -90,8 +91,11 @@ def paper_deployment(scenario: str = "1", n_max: int = 2, *, system: TetherSyste
     if isinstance(law, FamilyLaw):
         x0 = law.x0
         a = system.segment_length + system.insertion_offset
-        if n_max > 2:
+        try:
             x0f, af = float(jnp.abs(x0)), float(a)
+        except jax.errors.ConcretizationTypeError:  # traced law: not checked
+            x0f, af = 0.0, 1.0
+        if n_max > 2:
             if not x0f < af:
                 raise ValueError(f"n_max = {n_max} too large for the family: the bead spacing "
                                  f"a + lambda = {af:.1f} m must exceed |x0| = {x0f:.1f} m")
