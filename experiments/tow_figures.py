@@ -61,12 +61,14 @@ def fig3b(out, n=161):
     p = TowParams(F=0.3)
     lc = float(tj.tow.critical_length(p))
     ls = np.linspace(50.0, 2000.0, n)
-    full, approx = [], []
-    for l1 in ls:
-        pl = p.replace(l1=float(l1))
-        approx.append(float(tj.tow.approximate_stationary_alpha(pl)))
-        eq = tj.tow.equilibria(pl)["equilibria"]
-        full.append(max(e["alpha"] for e in eq))
+    approx = [float(tj.tow.approximate_stationary_alpha(p.replace(l1=float(l1)))) for l1 in ls]
+    # continuation of the stable branch from the longest tether down to l1* and below
+    start = max(tj.tow.equilibria(p.replace(l1=float(ls[-1])))["equilibria"],
+                key=lambda e: e["alpha"])
+    qs, res = tj.tow.equilibrium_branch(p, jnp.asarray(ls[::-1]),
+                                        jnp.array([start["theta"], start["alpha"], start["phi"]]))
+    full = np.asarray(qs[::-1, 1])
+    assert float(jnp.max(res)) < 1e-8, "continuation lost the branch"
     full, approx = np.array(full), np.array(approx)
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot(ls, full, label="full equations (28)")

@@ -7,6 +7,7 @@ fluid-filled cavity"): planar motion in the orbital frame, generalised coordinat
 
 from .analysis import (
     critical_length as critical_length,
+    equilibrium_branch as equilibrium_branch,
     equilibria as equilibria,
     generalised_forces as generalised_forces,
     linearise as linearise,

@@ -162,6 +162,33 @@ def _newton_from(params, guesses, model):
     return jax.vmap(one)(guesses)
 
 
+@eqx.filter_jit
+def equilibrium_branch(
+    params: TowParams, l1s: Float[Array, " k"], q_start: Float[Array, " 3"], model: str = "paper"
+) -> tuple[Float[Array, "k 3"], Float[Array, " k"]]:
+    """Follow one stationary solution along a sequence of tether lengths (continuation).
+
+    Newton's method (optimistix) at each ``l1s[i]`` starts from the solution at
+    ``l1s[i-1]`` (``q_start`` for the first). Jit-compatible and differentiable.
+
+    Returns:
+        ``(q, residual)``: the stationary angles ``(k, 3)`` [rad] and the largest
+        generalised-force residual [N m] at each length.
+    """
+    _circular(params, model)
+
+    def step(q_prev, l1):
+        m = make_model(_with_l1(params, l1), model)
+        f = lambda q, _: lg.generalised_force_residual(m.lagrangian, m.force, q, jnp.zeros(3))
+        sol = optx.root_find(f, optx.Newton(rtol=1e-12, atol=1e-12), q_prev, max_steps=60,
+                             throw=False)
+        q = sol.value
+        return q, (q, jnp.max(jnp.abs(f(q, None))))
+
+    _, (qs, res) = jax.lax.scan(step, jnp.asarray(q_start, float), jnp.asarray(l1s, float))
+    return qs, res
+
+
 def _guesses(params):
     from .printed import approximate_stationary_alpha
 
