@@ -34,8 +34,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/sweep_deploy_stage1_mc")
     ap.add_argument("--samples", type=int, default=None, help="members (config: 4000)")
-    ap.add_argument("--margin", type=float, default=0.005,
-                    help="tension margin [N] for the near-slack probability")
+    ap.add_argument(
+        "--margin",
+        type=float,
+        default=0.005,
+        help="tension margin [N] for the near-slack probability",
+    )
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     with open(CONFIG, "rb") as fh:
@@ -60,21 +64,29 @@ def main(argv=None) -> int:
     fig.colorbar(sc, ax=ax, label="capsule ballistic coefficient, stage 1 [m^2/kg]")
     ax.axhline(0.0, color="k", lw=0.8)
     ax.axhline(args.margin * 1e3, color="C3", lw=0.8, ls="--", label=f"margin {args.margin} N")
-    ax.set(xlabel="initial separation velocity v0 [m/s]",
-           ylabel="min tension in stage 1 [mN]",
-           title="Deployment scenario 1, stage 1: minimum tension")
+    ax.set(
+        xlabel="initial separation velocity v0 [m/s]",
+        ylabel="min tension in stage 1 [mN]",
+        title="Deployment scenario 1, stage 1: minimum tension",
+    )
     ax.legend()
     fig.savefig(out / "tension_vs_v0.png", dpi=120)
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
-    for flags, label, colour in ((slack, "P(T_min <= 0)", "C0"),
-                                 (near, f"P(T_min < {args.margin} N)", "C3")):
+    for flags, label, colour in (
+        (slack, "P(T_min <= 0)", "C0"),
+        (near, f"P(T_min < {args.margin} N)", "C3"),
+    ):
         ns, p, lo, hi = running_proportion(flags)
         ax.fill_between(ns, lo, hi, color=colour, alpha=0.25)
         ax.plot(ns, p, color=colour, label=label)
-    ax.set(xscale="log", xlabel="samples n", ylabel="estimate, 95% Wilson band",
-           title="Convergence of the stage-1 slack probability")
+    ax.set(
+        xscale="log",
+        xlabel="samples n",
+        ylabel="estimate, 95% Wilson band",
+        title="Convergence of the stage-1 slack probability",
+    )
     ax.legend()
     fig.savefig(out / "convergence.png", dpi=120)
     plt.close(fig)
@@ -89,21 +101,37 @@ def main(argv=None) -> int:
         "margin_N": args.margin,
         "p_tension_below_margin": float(pm[0]),
         "p_tension_below_margin_wilson95": [float(lom[0]), float(him[0])],
-        "min_tension_quantiles_N": {q: float(np.quantile(tmin, float(q)))
-                                    for q in ("0.0", "0.01", "0.05", "0.5", "0.95")},
-        "max_abs_phi_rad_quantiles": {q: float(np.quantile(ds["max_abs_phi"].values[ok], float(q)))
-                                      for q in ("0.05", "0.5", "0.95")},
+        "min_tension_quantiles_N": {
+            q: float(np.quantile(tmin, float(q))) for q in ("0.0", "0.01", "0.05", "0.5", "0.95")
+        },
+        "max_abs_phi_rad_quantiles": {
+            q: float(np.quantile(ds["max_abs_phi"].values[ok], float(q)))
+            for q in ("0.05", "0.5", "0.95")
+        },
         "max_d_m_max": float(np.max(ds["max_d"].values[ok])),
-        "stage1_duration_s_range": [float(ds["stage_end_time"].min()),
-                                    float(ds["stage_end_time"].max())],
+        "stage1_duration_s_range": [
+            float(ds["stage_end_time"].min()),
+            float(ds["stage_end_time"].max()),
+        ],
         "compile_s": res.compile_s,
         "run_s": res.run_s,
         "members_per_s": res.members_per_s,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    print(json.dumps({k: summary[k] for k in ("members", "failed", "p_tension_nonpositive",
-                                             "p_tension_nonpositive_wilson95",
-                                             "p_tension_below_margin")}))
+    print(
+        json.dumps(
+            {
+                k: summary[k]
+                for k in (
+                    "members",
+                    "failed",
+                    "p_tension_nonpositive",
+                    "p_tension_nonpositive_wilson95",
+                    "p_tension_below_margin",
+                )
+            }
+        )
+    )
     return 0
 
 

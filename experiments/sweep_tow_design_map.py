@@ -58,13 +58,19 @@ def plot_map(g, region, out: Path) -> None:
     F, l1 = g["F"].values, g["l1"].values
     fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
     cmap = ListedColormap(COLOURS)
-    ax.pcolormesh(_edges(l1), _edges(F), region, cmap=cmap,
-                  norm=BoundaryNorm(np.arange(-0.5, 4), cmap.N))
+    ax.pcolormesh(
+        _edges(l1), _edges(F), region, cmap=cmap, norm=BoundaryNorm(np.arange(-0.5, 4), cmap.N)
+    )
     lstar = g["l1_critical"].values[:, 0]
     ok = np.isfinite(lstar) & (lstar > 0)
     ax.plot(lstar[ok], F[ok], "k-", lw=2, label="l1*(F)")
-    ax.set(xscale="log", yscale="log", xlabel="tether length l1 [m]", ylabel="thrust F [N]",
-           title="Slosh tow, Table 1 debris: design regions (3000 s, q0 = (0.1, 0.3, 0))")
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="tether length l1 [m]",
+        ylabel="thrust F [N]",
+        title="Slosh tow, Table 1 debris: design regions (3000 s, q0 = (0.1, 0.3, 0))",
+    )
     handles = [Patch(color=c, label=r) for c, r in zip(COLOURS, REGIONS, strict=True)]
     ax.legend(handles=[*handles, ax.lines[0]], loc="lower right", framealpha=0.9)
     ax.set_xlim(_edges(l1)[0], _edges(l1)[-1])
@@ -74,8 +80,9 @@ def plot_map(g, region, out: Path) -> None:
 
 def plot_fields(g, out: Path) -> None:
     F, l1 = g["F"].values, g["l1"].values
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True, sharex=True,
-                             sharey=True)
+    fig, axes = plt.subplots(
+        2, 2, figsize=(11, 8), constrained_layout=True, sharex=True, sharey=True
+    )
     fields = [
         ("max_abs_attitude", "max |theta + alpha| [rad]", None),
         ("max_abs_alpha", "max |alpha| [rad]", None),
@@ -93,8 +100,7 @@ def plot_fields(g, out: Path) -> None:
         m = ax.pcolormesh(_edges(l1), _edges(F), v, norm=norm, cmap=cm)
         fig.colorbar(m, ax=ax, label=label)
         if (g["min_tension"].values <= 0).any() and (g["min_tension"].values > 0).any():
-            ax.contour(l1, F, g["min_tension"].values, levels=[0.0], colors="k",
-                       linewidths=1.5)
+            ax.contour(l1, F, g["min_tension"].values, levels=[0.0], colors="k", linewidths=1.5)
         lstar = g["l1_critical"].values[:, 0]
         ok = np.isfinite(lstar) & (lstar > 0)
         ax.plot(lstar[ok], F[ok], "w--", lw=1.5)
@@ -114,8 +120,12 @@ def main(argv=None) -> int:
     ap.add_argument("--n-l1", type=int, default=None, help="grid points in l1 (config: 16)")
     ap.add_argument("--n-F", type=int, default=None, help="grid points in F (config: 12)")
     ap.add_argument("--t-end", type=float, default=None, help="horizon [s] (config: 3000)")
-    ap.add_argument("--swing", type=float, default=0.8,
-                    help="large-swing threshold on max |theta + alpha| [rad]")
+    ap.add_argument(
+        "--swing",
+        type=float,
+        default=0.8,
+        help="large-swing threshold on max |theta + alpha| [rad]",
+    )
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     with open(CONFIG, "rb") as fh:
@@ -143,12 +153,15 @@ def main(argv=None) -> int:
         "region_counts": {r: int((region == i).sum()) for i, r in enumerate(REGIONS)},
         "slack_members": int(g["slack"].values.sum()),
         "beyond_critical_members": int(g["beyond_critical"].values.sum()),
-        "l1_critical_by_F": {f"{f:.4g}": (float(v) if np.isfinite(v) else None) for f, v in
-                             zip(F, g["l1_critical"].values[:, 0], strict=True)},
+        "l1_critical_by_F": {
+            f"{f:.4g}": (float(v) if np.isfinite(v) else None)
+            for f, v in zip(F, g["l1_critical"].values[:, 0], strict=True)
+        },
         # the longest safe tether at each thrust (None: no safe point on the grid)
         "longest_safe_l1_by_F": {
             f"{f:.4g}": (float(g["l1"].values[row == 0].max()) if (row == 0).any() else None)
-            for f, row in zip(F, region, strict=True)},
+            for f, row in zip(F, region, strict=True)
+        },
         "compile_s": res.compile_s,
         "run_s": res.run_s,
         "members_per_s": res.members_per_s,

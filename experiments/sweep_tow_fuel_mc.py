@@ -33,6 +33,8 @@ from tether_jax.studies import parse_config, run_config, running_proportion, wil
 
 CONFIG = Path(__file__).parent / "configs" / "sweep_tow_fuel_mc.toml"
 DESIGNS = {"paper": {"F": 0.3, "l1": 300.0}, "low_thrust": {"F": 0.02, "l1": 1000.0}}
+
+
 def running_quantile(x: np.ndarray, q: float, ns: np.ndarray) -> np.ndarray:
     return np.array([np.quantile(x[:n], q) for n in ns])
 
@@ -77,44 +79,70 @@ def main(argv=None) -> int:
         ax.fill_between(ns, lo, hi, color=colour, alpha=0.25)
         ax.plot(ns, p, color=colour, label=label)
         axes_c[1].plot(ns, running_quantile(att, 0.5, ns), color=colour, label=f"{name} median")
-        axes_c[1].plot(ns, running_quantile(att, 0.95, ns), color=colour, ls="--",
-                       label=f"{name} 95th percentile")
+        axes_c[1].plot(
+            ns,
+            running_quantile(att, 0.95, ns),
+            color=colour,
+            ls="--",
+            label=f"{name} 95th percentile",
+        )
         axes_h[0].hist(att, bins=40, color=colour, alpha=0.6, label=label)
         axes_h[1].hist(phi, bins=40, color=colour, alpha=0.6, label=label)
-        ax_t.scatter(ds["m3"].values[ok], ds["min_tension"].values[ok], s=4, color=colour,
-                     label=label)
+        ax_t.scatter(
+            ds["m3"].values[ok], ds["min_tension"].values[ok], s=4, color=colour, label=label
+        )
         p_all, lo_all, hi_all = wilson_interval([slack.sum()], [n])
         summary["designs"][name] = {
             **DESIGNS[name],
             "failed": res.n_failed,
             "p_slack": float(p_all[0]),
             "p_slack_wilson95": [float(lo_all[0]), float(hi_all[0])],
-            "max_abs_attitude_quantiles": {q: float(np.quantile(att, float(q)))
-                                           for q in ("0.05", "0.5", "0.95")},
-            "max_abs_phi_quantiles": {q: float(np.quantile(phi, float(q)))
-                                      for q in ("0.05", "0.5", "0.95")},
-            "min_tension_quantiles": {q: float(np.quantile(ds["min_tension"].values[ok], float(q)))
-                                      for q in ("0.05", "0.5", "0.95")},
-            "p_slack_first_half_vs_all": [float(slack[: n // 2].mean()) if n >= 2 else None,
-                                          float(slack.mean())],
+            "max_abs_attitude_quantiles": {
+                q: float(np.quantile(att, float(q))) for q in ("0.05", "0.5", "0.95")
+            },
+            "max_abs_phi_quantiles": {
+                q: float(np.quantile(phi, float(q))) for q in ("0.05", "0.5", "0.95")
+            },
+            "min_tension_quantiles": {
+                q: float(np.quantile(ds["min_tension"].values[ok], float(q)))
+                for q in ("0.05", "0.5", "0.95")
+            },
+            "p_slack_first_half_vs_all": [
+                float(slack[: n // 2].mean()) if n >= 2 else None,
+                float(slack.mean()),
+            ],
             "compile_s": res.compile_s,
             "run_s": res.run_s,
             "members_per_s": res.members_per_s,
         }
-    axes_c[0].set(xscale="log", xlabel="samples n", ylabel="P(slack) estimate, 95% Wilson band",
-                  title="Convergence of the slack probability")
+    axes_c[0].set(
+        xscale="log",
+        xlabel="samples n",
+        ylabel="P(slack) estimate, 95% Wilson band",
+        title="Convergence of the slack probability",
+    )
     axes_c[0].legend()
-    axes_c[1].set(xscale="log", xlabel="samples n", ylabel="max |theta + alpha| [rad]",
-                  title="Convergence of the peak-swing quantiles")
+    axes_c[1].set(
+        xscale="log",
+        xlabel="samples n",
+        ylabel="max |theta + alpha| [rad]",
+        title="Convergence of the peak-swing quantiles",
+    )
     axes_c[1].legend(fontsize=8)
-    axes_h[0].set(xlabel="max |theta + alpha| [rad]", ylabel="members",
-                  title="Peak debris attitude")
-    axes_h[1].set(xlabel="max |phi| [rad]", xscale="log", ylabel="members",
-                  title="Peak fuel-pendulum angle")
+    axes_h[0].set(
+        xlabel="max |theta + alpha| [rad]", ylabel="members", title="Peak debris attitude"
+    )
+    axes_h[1].set(
+        xlabel="max |phi| [rad]", xscale="log", ylabel="members", title="Peak fuel-pendulum angle"
+    )
     axes_h[0].legend(fontsize=8)
     ax_t.axhline(0.0, color="k", lw=0.8)
-    ax_t.set(xlabel="fuel mass m3 [kg]", ylabel="min tension [N]", yscale="symlog",
-             title="Minimum tension vs fuel mass (slack below 0)")
+    ax_t.set(
+        xlabel="fuel mass m3 [kg]",
+        ylabel="min tension [N]",
+        yscale="symlog",
+        title="Minimum tension vs fuel mass (slack below 0)",
+    )
     ax_t.legend(fontsize=8, markerscale=3)
     fig_c.savefig(out / "convergence.png", dpi=110)
     fig_h.savefig(out / "peak_swing.png", dpi=110)
@@ -122,8 +150,14 @@ def main(argv=None) -> int:
     for f in (fig_c, fig_h, fig_t):
         plt.close(f)
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    print(json.dumps({k: {kk: v[kk] for kk in ("p_slack", "p_slack_wilson95")}
-                      for k, v in summary["designs"].items()}))
+    print(
+        json.dumps(
+            {
+                k: {kk: v[kk] for kk in ("p_slack", "p_slack_wilson95")}
+                for k, v in summary["designs"].items()
+            }
+        )
+    )
     return 0
 
 

@@ -9,12 +9,12 @@ from jaxtyping import Array, Float
 
 from tether_jax.solve import integrate
 from tether_jax.studies import (
+    MEMBER,
+    SweepMismatchError,
     grid,
     load_sweep,
-    MEMBER,
     run_sweep,
     stack_members,
-    SweepMismatchError,
     unstack_members,
 )
 from tether_jax.studies.models import oscillator_exact, oscillator_vector_field
@@ -34,8 +34,17 @@ def oscillator_summary(p: OscParams):
     TRACES["n"] += 1  # Python side effect: runs once per trace
     ts = jnp.linspace(0.0, T_END, 11)
     y0 = jnp.stack([p.x0, jnp.zeros_like(p.x0)])
-    sol = integrate(oscillator_vector_field, y0, ts, (p.omega, p.zeta), rtol=1e-10, atol=1e-12,
-                    solver=p.solver, max_steps=4000, throw=False)
+    sol = integrate(
+        oscillator_vector_field,
+        y0,
+        ts,
+        (p.omega, p.zeta),
+        rtol=1e-10,
+        atol=1e-12,
+        solver=p.solver,
+        max_steps=4000,
+        throw=False,
+    )
     return {"x_final": sol.ys[-1, 0], "x_path": sol.ys[:, 0], "success": sol.success}
 
 
@@ -52,8 +61,14 @@ def make_batch():
 def swept(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
     TRACES["n"] = 0
-    res = run_sweep(oscillator_summary, make_batch(), chunk_size=3, out_dir=out, progress=False,
-                    attrs={"purpose": "test"})
+    res = run_sweep(
+        oscillator_summary,
+        make_batch(),
+        chunk_size=3,
+        out_dir=out,
+        progress=False,
+        attrs={"purpose": "test"},
+    )
     return res, out, TRACES["n"]
 
 
@@ -67,8 +82,9 @@ def test_values_match_closed_form_and_single_solves(swept):
     np.testing.assert_allclose(ds["x_final"].values[ok], np.asarray(exact)[ok], atol=1e-7)
     # a member of the padded last chunk equals the same member solved alone
     alone = oscillator_summary(OscParams(omega=2.0, zeta=0.1))
-    np.testing.assert_allclose(ds["x_path"].values[6], np.asarray(alone["x_path"]), rtol=1e-12,
-                               atol=1e-14)
+    np.testing.assert_allclose(
+        ds["x_path"].values[6], np.asarray(alone["x_path"]), rtol=1e-12, atol=1e-14
+    )
     assert ds["x_path"].dims == (MEMBER, "x_path_dim1")
     assert ds.attrs["purpose"] == "test"
 
@@ -82,7 +98,9 @@ def test_failed_members_are_counted_with_their_parameters(swept):
     res, _, _ = swept
     assert res.n_failed == 2 and res.dataset.attrs["n_failed"] == 2
     assert [(f["member"], f["omega"], f["zeta"]) for f in res.failed] == [
-        (3, 300.0, 0.0), (7, 300.0, 0.1)]
+        (3, 300.0, 0.0),
+        (7, 300.0, 0.1),
+    ]
     assert res.dataset["success"].values.tolist() == [True] * 3 + [False] + [True] * 3 + [False]
 
 
@@ -98,8 +116,14 @@ def test_netcdf_roundtrip_and_grid_view(swept):
 def test_resume_recomputes_only_missing_chunks(swept):
     res, out, _ = swept
     (out / "chunks" / "chunk_00001.nc").unlink()
-    again = run_sweep(oscillator_summary, make_batch(), chunk_size=3, out_dir=out, progress=False,
-                      attrs={"purpose": "test"})
+    again = run_sweep(
+        oscillator_summary,
+        make_batch(),
+        chunk_size=3,
+        out_dir=out,
+        progress=False,
+        attrs={"purpose": "test"},
+    )
     assert again.n_resumed == 2
     xr.testing.assert_identical(again.dataset, res.dataset)
     xr.testing.assert_identical(load_sweep(out), res.dataset)
@@ -113,16 +137,23 @@ def test_resume_with_other_members_or_chunks_is_refused(swept):
     with pytest.raises(SweepMismatchError, match="different sweep"):
         run_sweep(oscillator_summary, make_batch(), chunk_size=4, out_dir=out, progress=False)
     with pytest.raises(SweepMismatchError, match="different sweep"):
-        run_sweep(oscillator_summary, make_batch(), chunk_size=3, out_dir=out, progress=False,
-                  identity={"changed": True})
+        run_sweep(
+            oscillator_summary,
+            make_batch(),
+            chunk_size=3,
+            out_dir=out,
+            progress=False,
+            identity={"changed": True},
+        )
 
 
 def test_chunks_without_manifest_are_refused(tmp_path):
     (tmp_path / "chunks").mkdir()
     (tmp_path / "chunks" / "chunk_00000.nc").write_bytes(b"not netcdf")
     with pytest.raises(SweepMismatchError, match="no sweep.json"):
-        run_sweep(lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)}, out_dir=tmp_path,
-                  progress=False)
+        run_sweep(
+            lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)}, out_dir=tmp_path, progress=False
+        )
 
 
 def test_pure_function_sweep_and_chunk_larger_than_batch():

@@ -34,8 +34,13 @@ zeta = [0.0, 0.001, 0.002, 0.004]
 
 def _cli(*args):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    return subprocess.Popen([sys.executable, "-m", "tether_jax", "sweep", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "tether_jax", "sweep", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+        text=True,
+    )
 
 
 def test_sigkill_then_rerun_resumes_to_identical_dataset(tmp_path):
@@ -70,12 +75,16 @@ def test_sigkill_then_rerun_resumes_to_identical_dataset(tmp_path):
 
 def test_changed_config_on_same_folder_is_refused(tmp_path, capsys):
     cfg = tmp_path / "a.toml"
-    cfg.write_text('[sweep]\nmodel = "oscillator"\n[model]\nn_out = 3\n[grid]\nomega = [1.0, 2.0]\n')
+    cfg.write_text(
+        '[sweep]\nmodel = "oscillator"\n[model]\nn_out = 3\n[grid]\nomega = [1.0, 2.0]\n'
+    )
     out = tmp_path / "out"
     assert main(["sweep", str(cfg), "--out", str(out), "--quiet"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["n_members"] == 2 and Path(report["dataset"]).exists()
-    cfg.write_text('[sweep]\nmodel = "oscillator"\n[model]\nn_out = 3\n[grid]\nomega = [1.0, 3.0]\n')
+    cfg.write_text(
+        '[sweep]\nmodel = "oscillator"\n[model]\nn_out = 3\n[grid]\nomega = [1.0, 3.0]\n'
+    )
     assert main(["sweep", str(cfg), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("tether-jax: error: output folder") and "different sweep" in err

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tether_jax.studies import load_config, parse_config, SweepConfigError
+from tether_jax.studies import SweepConfigError, load_config, parse_config
 
 OSC = {"sweep": {"model": "oscillator"}}
 
@@ -26,28 +26,46 @@ def doc(**tables):
         ({"sweep": {"model": "rocket"}, "grid": {"omega": [1.0]}}, r"sweep\.model must be one of"),
         (doc(sweep={"chunk": 3}, grid={"omega": [1.0]}), r"sweep\.chunk: unknown key"),
         (doc(sweep={"chunk_size": 0}, grid={"omega": [1.0]}), r"sweep\.chunk_size must be >= 1"),
-        (doc(sweep={"chunk_size": 2.5}, grid={"omega": [1.0]}), r"sweep\.chunk_size must be an int"),
+        (
+            doc(sweep={"chunk_size": 2.5}, grid={"omega": [1.0]}),
+            r"sweep\.chunk_size must be an int",
+        ),
         (doc(sweep={"seed": -1}, grid={"omega": [1.0]}), r"sweep\.seed must be >= 0"),
         (doc(grid={"omega": [1.0]}, extra={}), r"extra: unknown table"),
         (doc(), r"nothing to sweep"),
-        (doc(grid={"omega": [1.0]}, dispersions={"zeta": {"dist": "fixed", "value": 0}}),
-         r"\[grid\] and \[dispersions\]"),
+        (
+            doc(grid={"omega": [1.0]}, dispersions={"zeta": {"dist": "fixed", "value": 0}}),
+            r"\[grid\] and \[dispersions\]",
+        ),
         (doc(grid={"mass": [1.0]}), r"grid\.mass: unknown parameter of model 'oscillator'"),
         (doc(grid={"omega": []}), r"grid\.omega must be a non-empty list"),
         (doc(grid={"omega": [1.0, "x"]}), r"grid\.omega\[1\] must be a finite number"),
         (doc(grid={"omega": {"start": 0, "stop": 1}}), r"grid\.omega must be a list"),
         (doc(grid={"omega": {"start": 0, "stop": 1, "num": 0}}), r"grid\.omega\.num must be >= 1"),
         (doc(sweep={"samples": 3}, grid={"omega": [1.0]}), r"sweep\.samples only applies"),
-        (doc(grid={"omega": {"start": 1, "stop": 2, "num": 2, "scale": "ln"}}),
-         r"grid\.omega\.scale must be 'linear' or 'log'"),
-        (doc(grid={"omega": {"start": 0, "stop": 2, "num": 2, "scale": "log"}}),
-         r"grid\.omega: a log-scaled axis needs start > 0"),
-        (doc(dispersions={"omega": {"dist": "uniform", "low": 1, "high": 2}}),
-         r"sweep\.samples is missing"),
-        (doc(sweep={"samples": 4}, dispersions={"omega": {"dist": "uniform", "low": 3, "high": 2}}),
-         r"dispersions\.omega\.low must be <"),
-        (doc(sweep={"samples": 4}, dispersions={"omega": {"dist": "beta"}}),
-         r"dispersions\.omega\.dist must be one of"),
+        (
+            doc(grid={"omega": {"start": 1, "stop": 2, "num": 2, "scale": "ln"}}),
+            r"grid\.omega\.scale must be 'linear' or 'log'",
+        ),
+        (
+            doc(grid={"omega": {"start": 0, "stop": 2, "num": 2, "scale": "log"}}),
+            r"grid\.omega: a log-scaled axis needs start > 0",
+        ),
+        (
+            doc(dispersions={"omega": {"dist": "uniform", "low": 1, "high": 2}}),
+            r"sweep\.samples is missing",
+        ),
+        (
+            doc(
+                sweep={"samples": 4},
+                dispersions={"omega": {"dist": "uniform", "low": 3, "high": 2}},
+            ),
+            r"dispersions\.omega\.low must be <",
+        ),
+        (
+            doc(sweep={"samples": 4}, dispersions={"omega": {"dist": "beta"}}),
+            r"dispersions\.omega\.dist must be one of",
+        ),
         (doc(model={"t_end": -1.0}, grid={"omega": [1.0]}), r"model\.t_end must be > 0"),
         (doc(model={"n_out": 1.5}, grid={"omega": [1.0]}), r"model\.n_out must be an integer"),
         (doc(model={"solver": "euler"}, grid={"omega": [1.0]}), r"model\.solver must be one of"),
@@ -63,10 +81,18 @@ def test_errors_name_the_key(data, match):
 
 
 def test_grid_config_columns_and_identity():
-    cfg = parse_config(doc(sweep={"chunk_size": 4}, fixed={"v0": 2.0}, model={"t_end": 5.0},
-                           grid={"omega": {"start": 1.0, "stop": 2.0, "num": 3},
-                                 "zeta": {"values": [0.0, 0.1]},
-                                 "x0": {"start": 1.0, "stop": 100.0, "num": 3, "scale": "log"}}))
+    cfg = parse_config(
+        doc(
+            sweep={"chunk_size": 4},
+            fixed={"v0": 2.0},
+            model={"t_end": 5.0},
+            grid={
+                "omega": {"start": 1.0, "stop": 2.0, "num": 3},
+                "zeta": {"values": [0.0, 0.1]},
+                "x0": {"start": 1.0, "stop": 100.0, "num": 3, "scale": "log"},
+            },
+        )
+    )
     assert cfg.n_members == 18 and cfg.chunk_size == 4
     np.testing.assert_allclose(cfg.grid["x0"], [1.0, 10.0, 100.0], rtol=1e-15)
     cols = cfg.columns()
@@ -78,8 +104,10 @@ def test_grid_config_columns_and_identity():
 
 
 def test_montecarlo_config_is_seeded():
-    d = doc(sweep={"samples": 5, "seed": 3},
-            dispersions={"zeta": {"dist": "uniform", "low": 0.0, "high": 0.5}})
+    d = doc(
+        sweep={"samples": 5, "seed": 3},
+        dispersions={"zeta": {"dist": "uniform", "low": 0.0, "high": 0.5}},
+    )
     a, b = parse_config(d).columns(), parse_config(d).columns()
     np.testing.assert_array_equal(a["zeta"], b["zeta"])
     d["sweep"]["seed"] = 4

@@ -3,16 +3,18 @@
 import numpy as np
 import pytest
 
-from tether_jax.studies import parse_config, run_config, SweepConfigError
+from tether_jax.studies import SweepConfigError, parse_config, run_config
 
 
 @pytest.mark.slow  # one compile of the deployment program: about a minute on 2 cores
 def test_deploy_stage1_summaries():
-    cfg = parse_config({
-        "sweep": {"model": "deploy", "chunk_size": 2},
-        "model": {"n_out": 11},
-        "grid": {"v0": [1.5, 1.1]},
-    })
+    cfg = parse_config(
+        {
+            "sweep": {"model": "deploy", "chunk_size": 2},
+            "model": {"n_out": 11},
+            "grid": {"v0": [1.5, 1.1]},
+        }
+    )
     ds = run_config(cfg, progress=False).dataset
     assert bool(ds["success"].all())
     # (23): stage 1 lasts t1 = (v1 - v0) / w0 with the paper's v1 = 1 m/s, w0 = -0.0013
@@ -32,5 +34,6 @@ def test_deploy_inconsistent_law_is_refused_before_compiling():
     with pytest.raises(ValueError, match=r"member 1: inconsistent law \(23\)"):
         run_config(cfg, progress=False)
     with pytest.raises(SweepConfigError, match=r"model\.stage_end must be <= 4"):
-        parse_config({"sweep": {"model": "deploy"}, "model": {"stage_end": 5},
-                      "grid": {"v0": [1.5]}})
+        parse_config(
+            {"sweep": {"model": "deploy"}, "model": {"stage_end": 5}, "grid": {"v0": [1.5]}}
+        )

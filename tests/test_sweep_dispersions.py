@@ -7,14 +7,14 @@ import pytest
 from scipy import stats
 
 from tether_jax.studies import (
-    distribution_from_dict,
-    draw,
     Fixed,
-    grid,
     LogNormal,
     Normal,
     TruncatedNormal,
     Uniform,
+    distribution_from_dict,
+    draw,
+    grid,
 )
 
 N = 20_000
@@ -88,5 +88,7 @@ def test_distribution_from_dict_errors_name_the_key(spec, match):
 
 
 def test_distribution_from_dict_builds():
-    d = distribution_from_dict({"dist": "truncated_normal", "mean": 1, "std": 2, "low": 0, "high": 3})
+    d = distribution_from_dict(
+        {"dist": "truncated_normal", "mean": 1, "std": 2, "low": 0, "high": 3}
+    )
     assert isinstance(d, TruncatedNormal) and float(d.high) == 3.0

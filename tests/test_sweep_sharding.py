@@ -32,10 +32,17 @@ print(json.dumps({"n_devices": auto.n_devices, "jax_devices": jax.device_count()
 
 def test_sharded_over_four_devices_equals_unsharded(tmp_path):
     out, out_gspmd = tmp_path / "sharded", tmp_path / "gspmd"
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4",
-               JAX_PLATFORMS="cpu")
-    cmd = [sys.executable, "-c", textwrap.dedent(SCRIPT), json.dumps(CONFIG), str(out),
-           str(out_gspmd)]
+    env = dict(
+        os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4", JAX_PLATFORMS="cpu"
+    )
+    cmd = [
+        sys.executable,
+        "-c",
+        textwrap.dedent(SCRIPT),
+        json.dumps(CONFIG),
+        str(out),
+        str(out_gspmd),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 0, proc.stderr
     info = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -52,8 +59,9 @@ def test_sharded_over_four_devices_equals_unsharded(tmp_path):
         assert ds["success"].values.tolist() == plain.dataset["success"].values.tolist()
         for k in ("x_final", "energy_final", "max_abs_x"):
             # same per-member program; only the vectorised batch width differs (2 vs 8)
-            np.testing.assert_allclose(ds[k].values, plain.dataset[k].values, rtol=1e-12,
-                                       atol=1e-15)
+            np.testing.assert_allclose(
+                ds[k].values, plain.dataset[k].values, rtol=1e-12, atol=1e-15
+            )
         np.testing.assert_array_equal(ds["num_steps"].values, plain.dataset["num_steps"].values)
 
     # chunk boundaries do not depend on the device count: 1 device resumes the 4-device run

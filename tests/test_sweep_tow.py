@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tether_jax.studies import get_model, parse_config, run_config, SweepConfigError
+from tether_jax.studies import SweepConfigError, get_model, parse_config, run_config
 
 # Independent reference for the Table 1 tow at F = 0.3 N, r = 6 871 000 m (SymPy
 # derivation, see the project's validation data): l1* = 401.5022086 m.
@@ -12,11 +12,13 @@ L1_CRITICAL_F0P3 = 401.50220863165856
 
 @pytest.fixture(scope="module")
 def tow_grid():
-    cfg = parse_config({
-        "sweep": {"model": "tow", "chunk_size": 4},
-        "model": {"t_end": 600.0, "n_out": 31, "critical_length": True},
-        "grid": {"F": [0.3, 2.0], "l1": [30.0, 600.0]},
-    })
+    cfg = parse_config(
+        {
+            "sweep": {"model": "tow", "chunk_size": 4},
+            "model": {"t_end": 600.0, "n_out": 31, "critical_length": True},
+            "grid": {"F": [0.3, 2.0], "l1": [30.0, 600.0]},
+        }
+    )
     return run_config(cfg, progress=False).dataset
 
 
@@ -47,8 +49,9 @@ def test_tow_critical_length(tow_grid):
 
 def test_tow_config_validation():
     with pytest.raises(SweepConfigError, match=r"model\.variant must be one of"):
-        parse_config({"sweep": {"model": "tow"}, "model": {"variant": "hill"},
-                      "grid": {"F": [1.0]}})
+        parse_config(
+            {"sweep": {"model": "tow"}, "model": {"variant": "hill"}, "grid": {"F": [1.0]}}
+        )
     with pytest.raises(SweepConfigError, match=r"grid\.l2: unknown parameter of model 'tow'"):
         parse_config({"sweep": {"model": "tow"}, "grid": {"l2": [1.0]}})
     cfg = parse_config({"sweep": {"model": "tow"}, "grid": {"m3": [-5.0, 10.0]}})

@@ -19,7 +19,9 @@ def _sweep(args) -> int:
         cfg = load_config(args.config)
     except SweepConfigError as e:
         raise CliError(str(e)) from None
-    out = Path(args.out) if args.out is not None else Path("out") / "sweeps" / Path(args.config).stem
+    out = (
+        Path(args.out) if args.out is not None else Path("out") / "sweeps" / Path(args.config).stem
+    )
     if out.exists() and not out.is_dir():
         raise CliError(f"--out: {str(out)!r} exists and is not a folder")
     try:
@@ -28,21 +30,23 @@ def _sweep(args) -> int:
         raise CliError(str(e)) from None
     except ValueError as e:  # a parameter value the model rejects
         raise CliError(f"{args.config}: {str(e).splitlines()[0]}") from None
-    emit_json({
-        "config": str(args.config),
-        "model": cfg.model.name,
-        "out": str(out),
-        "dataset": str(res.path),
-        "n_members": res.n_members,
-        "n_failed": res.n_failed,
-        "failed": res.failed[:MAX_FAILED_LISTED],
-        "n_chunks": res.n_chunks,
-        "n_resumed_chunks": res.n_resumed,
-        "n_devices": res.n_devices,
-        "compile_s": round(res.compile_s, 4),
-        "run_s": round(res.run_s, 4),
-        "members_per_s": res.members_per_s,
-    })
+    emit_json(
+        {
+            "config": str(args.config),
+            "model": cfg.model.name,
+            "out": str(out),
+            "dataset": str(res.path),
+            "n_members": res.n_members,
+            "n_failed": res.n_failed,
+            "failed": res.failed[:MAX_FAILED_LISTED],
+            "n_chunks": res.n_chunks,
+            "n_resumed_chunks": res.n_resumed,
+            "n_devices": res.n_devices,
+            "compile_s": round(res.compile_s, 4),
+            "run_s": round(res.run_s, 4),
+            "members_per_s": res.members_per_s,
+        }
+    )
     return 0
 
 
@@ -59,7 +63,11 @@ def register(subparsers) -> None:
         ),
     )
     p.add_argument("config", metavar="CONFIG.toml", help="sweep configuration (TOML)")
-    p.add_argument("--out", metavar="DIR", default=None,
-                   help="output folder (default: out/sweeps/<config name>)")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="output folder (default: out/sweeps/<config name>)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_sweep)

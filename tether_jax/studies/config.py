@@ -98,8 +98,10 @@ class SweepConfig:
             cols = grid(self.grid)
         else:
             assert self.dispersions is not None and self.samples is not None
-            dists = {k: distribution_from_dict(v, where=f"dispersions.{k}")
-                     for k, v in self.dispersions.items()}
+            dists = {
+                k: distribution_from_dict(v, where=f"dispersions.{k}")
+                for k, v in self.dispersions.items()
+            }
             cols = draw(dists, self.samples, key=jr.key(self.seed))
         return {k: np.asarray(v, dtype=np.float64) for k, v in cols.items()}
 
@@ -128,8 +130,10 @@ def _float(value: Any, where: str) -> float:
 
 def _param(name: str, model: SweepModel, table: str) -> None:
     if name not in model.parameters:
-        raise _err(f"{table}.{name}: unknown parameter of model {model.name!r} "
-                   f"(known: {', '.join(model.parameters)})")
+        raise _err(
+            f"{table}.{name}: unknown parameter of model {model.name!r} "
+            f"(known: {', '.join(model.parameters)})"
+        )
 
 
 def _grid_axis(value: Any, where: str) -> list[float]:
@@ -139,7 +143,10 @@ def _grid_axis(value: Any, where: str) -> list[float]:
             value = value["values"]
         elif keys in ({"start", "stop", "num"}, {"start", "stop", "num", "scale"}):
             num = _int(value["num"], f"{where}.num", 1)
-            start, stop = _float(value["start"], f"{where}.start"), _float(value["stop"], f"{where}.stop")
+            start, stop = (
+                _float(value["start"], f"{where}.start"),
+                _float(value["stop"], f"{where}.stop"),
+            )
             scale = value.get("scale", "linear")
             if scale == "linear":
                 return [float(v) for v in np.linspace(start, stop, num)]
@@ -149,8 +156,10 @@ def _grid_axis(value: Any, where: str) -> list[float]:
                 raise _err(f"{where}: a log-scaled axis needs start > 0 and stop > 0")
             return [float(v) for v in np.geomspace(start, stop, num)]
         else:
-            raise _err(f"{where} must be a list of numbers, {{values = [...]}} or "
-                       f"{{start = a, stop = b, num = n[, scale = 'log']}}; got keys {sorted(keys)}")
+            raise _err(
+                f"{where} must be a list of numbers, {{values = [...]}} or "
+                f"{{start = a, stop = b, num = n[, scale = 'log']}}; got keys {sorted(keys)}"
+            )
     if not isinstance(value, list) or not value:
         raise _err(f"{where} must be a non-empty list of numbers, got {value!r}")
     return [_float(v, f"{where}[{i}]") for i, v in enumerate(value)]
@@ -179,7 +188,7 @@ def parse_config(data: Mapping[str, Any], *, source: str = "config") -> SweepCon
             raise _err(f"{k} must be a table ([{k}])")
     sweep = data.get("sweep")
     if sweep is None:
-        raise _err("[sweep] table is missing (it needs at least `model = \"...\"`)")
+        raise _err('[sweep] table is missing (it needs at least `model = "..."`)')
     for k in sweep:
         if k not in SWEEP_KEYS:
             raise _err(f"sweep.{k}: unknown key (allowed: {', '.join(SWEEP_KEYS)})")
@@ -201,8 +210,10 @@ def parse_config(data: Mapping[str, Any], *, source: str = "config") -> SweepCon
     options = {}
     for k in opts_in:
         if k not in model.options:
-            raise _err(f"model.{k}: unknown option of model {model.name!r} "
-                       f"(known: {', '.join(model.options)})")
+            raise _err(
+                f"model.{k}: unknown option of model {model.name!r} "
+                f"(known: {', '.join(model.options)})"
+            )
     for k, opt in model.options.items():
         try:
             options[k] = opt.check(opts_in[k], f"model.{k}") if k in opts_in else opt.default
@@ -223,8 +234,10 @@ def parse_config(data: Mapping[str, Any], *, source: str = "config") -> SweepCon
     samples = None
     if has_grid:
         if "samples" in sweep:
-            raise _err("sweep.samples only applies to [dispersions]; a grid's size is the "
-                       "product of its axes")
+            raise _err(
+                "sweep.samples only applies to [dispersions]; a grid's size is the "
+                "product of its axes"
+            )
         if not data["grid"]:
             raise _err("[grid] is empty")
         grid_axes = {}
@@ -244,16 +257,28 @@ def parse_config(data: Mapping[str, Any], *, source: str = "config") -> SweepCon
                 distribution_from_dict(v, where=f"dispersions.{k}")
             except ValueError as e:
                 raise _err(str(e)) from None
-            dispersions[k] = {kk: (vv if isinstance(vv, str) else float(vv)) for kk, vv in v.items()}
+            dispersions[k] = {
+                kk: (vv if isinstance(vv, str) else float(vv)) for kk, vv in v.items()
+            }
     for k in fixed:
         for table, varied in (("grid", grid_axes), ("dispersions", dispersions)):
             if varied and k in varied:
-                raise _err(f"fixed.{k}: also in [{table}]; a parameter is fixed or varied, "
-                           "not both")
+                raise _err(
+                    f"fixed.{k}: also in [{table}]; a parameter is fixed or varied, not both"
+                )
 
-    cfg = SweepConfig(model=model, chunk_size=chunk_size, options=options, fixed=fixed,
-                      grid=grid_axes, dispersions=dispersions, samples=samples, seed=seed,
-                      name=name, source=source)
+    cfg = SweepConfig(
+        model=model,
+        chunk_size=chunk_size,
+        options=options,
+        fixed=fixed,
+        grid=grid_axes,
+        dispersions=dispersions,
+        samples=samples,
+        seed=seed,
+        name=name,
+        source=source,
+    )
     if cfg.n_members > MAX_MEMBERS:
         raise _err(f"the sweep has {cfg.n_members} members, more than {MAX_MEMBERS}")
     return cfg
@@ -314,10 +339,23 @@ def run_config(
     cols = cfg.columns()
     n = cfg.n_members
     cfg.model.check({**{k: np.full(n, v) for k, v in cfg.parameters().items()}, **cols})
-    attrs = {"model": cfg.model.name, "name": cfg.name, "options": cfg.options,
-             "fixed": cfg.fixed, "kind": "grid" if cfg.grid is not None else "montecarlo"}
+    attrs = {
+        "model": cfg.model.name,
+        "name": cfg.name,
+        "options": cfg.options,
+        "fixed": cfg.fixed,
+        "kind": "grid" if cfg.grid is not None else "montecarlo",
+    }
     if cfg.grid is not None:
         attrs["grid_axes"] = list(cfg.grid)
-    return run_sweep(sweep_function(cfg), cols, chunk_size=cfg.chunk_size, out_dir=out_dir,
-                     identity=cfg.canonical(), attrs=attrs, progress=progress, devices=devices,
-                     partition=partition)
+    return run_sweep(
+        sweep_function(cfg),
+        cols,
+        chunk_size=cfg.chunk_size,
+        out_dir=out_dir,
+        identity=cfg.canonical(),
+        attrs=attrs,
+        progress=progress,
+        devices=devices,
+        partition=partition,
+    )

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..solve import SOLVERS
-from .models import Option, register_model, SweepModel
+from .models import Option, SweepModel, register_model
 
 SYSTEM = ("satellite_mass", "capsule_mass", "c_satellite", "c_capsule", "c_capsule_initial")
 LAW = ("l0", "v0", "w0", "v1", "w1", "l2", "l4")
@@ -48,12 +48,27 @@ def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
     environment = tt.default_environment(orbit, gravity=gravity, atmosphere=atmosphere)
     system = tt.TetherSystem(**{k: f(k) for k in SYSTEM})
     law = tt.KinematicLaw(**{k: f(k) for k in LAW})
-    model, y0 = tt.paper_deployment("1", o["n_max"], system=system, orbit=orbit,
-                                    environment=environment, law=law, alpha_deg=f("alpha_deg"))
+    model, y0 = tt.paper_deployment(
+        "1",
+        o["n_max"],
+        system=system,
+        orbit=orbit,
+        environment=environment,
+        law=law,
+        alpha_deg=f("alpha_deg"),
+    )
     t_stage = law.stage_times(law.initial_phase())[o["stage_end"] - 1]
     ts = jnp.linspace(0.0, t_stage, o["n_out"])
-    res = tt.deploy(model, y0, ts, rtol=o["rtol"], atol=o["atol"], solver=o["solver"],
-                    max_steps=o["max_steps"], throw=False)
+    res = tt.deploy(
+        model,
+        y0,
+        ts,
+        rtol=o["rtol"],
+        atol=o["atol"],
+        solver=o["solver"],
+        max_steps=o["max_steps"],
+        throw=False,
+    )
     diag = tt.chain_diagnostics(model, res, frame=o["frame"])
     return {
         "max_abs_phi": jnp.max(jnp.abs(diag.phi)),
@@ -97,14 +112,18 @@ def deploy_model() -> SweepModel:
         name="deploy",
         parameters=parameters,
         options={
-            "stage_end": Option(1, int, "integrate to the end of this stage of the law (1-4)",
-                                lo=1, hi=4),
+            "stage_end": Option(
+                1, int, "integrate to the end of this stage of the law (1-4)", lo=1, hi=4
+            ),
             "n_max": Option(2, int, "N_max: points of the chain (2: the two-body model)", lo=2),
             "n_out": Option(41, int, "output times (phi and d are taken over them)", lo=2),
             "gravity": Option("j2", str, "gravity model", choices=("point", "j2")),
-            "atmosphere": Option("exponential", str, "atmosphere (drag)",
-                                 choices=("none", "exponential")),
-            "frame": Option("inertial", str, "orbital frame of phi", choices=("inertial", "greenwich")),
+            "atmosphere": Option(
+                "exponential", str, "atmosphere (drag)", choices=("none", "exponential")
+            ),
+            "frame": Option(
+                "inertial", str, "orbital frame of phi", choices=("inertial", "greenwich")
+            ),
             "rtol": Option(1e-10, float, "relative tolerance", lo=0.0, lo_open=True),
             "atol": Option(1e-9, float, "absolute tolerance", lo=0.0, lo_open=True),
             "solver": Option("dopri8", str, "diffrax solver", choices=tuple(sorted(SOLVERS))),

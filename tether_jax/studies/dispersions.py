@@ -149,7 +149,9 @@ def grid(axes: Mapping[str, Any]) -> dict[str, Float[Array, " n"]]:
     for name, v in axes.items():
         a = np.asarray(v, dtype=float)
         if a.ndim != 1 or a.shape[0] == 0:
-            raise ValueError(f"grid axis {name!r} must be a non-empty 1-D list, got shape {a.shape}.")
+            raise ValueError(
+                f"grid axis {name!r} must be a non-empty 1-D list, got shape {a.shape}."
+            )
         values.append(a)
     mesh = np.meshgrid(*values, indexing="ij")
     return {name: jnp.asarray(m.ravel()) for name, m in zip(axes, mesh, strict=True)}
@@ -164,7 +166,9 @@ def _number(spec: Mapping[str, Any], field: str, where: str) -> float:
     return float(v)
 
 
-def distribution_from_dict(spec: Mapping[str, Any], *, where: str = "distribution") -> AbstractDistribution:
+def distribution_from_dict(
+    spec: Mapping[str, Any], *, where: str = "distribution"
+) -> AbstractDistribution:
     """Build a distribution from ``{"dist": name, <fields>}`` with errors naming ``where``.
 
     Accepted: ``uniform`` (low < high), ``normal`` (std > 0), ``truncated_normal``
@@ -175,14 +179,16 @@ def distribution_from_dict(spec: Mapping[str, Any], *, where: str = "distributio
             the message starts with ``where``.
     """
     if not isinstance(spec, Mapping):
-        raise ValueError(f"{where} must be a table like {{dist = \"uniform\", low = 0, high = 1}}")
+        raise ValueError(f'{where} must be a table like {{dist = "uniform", low = 0, high = 1}}')
     kind = spec.get("dist")
     if kind not in DISTRIBUTIONS:
         raise ValueError(f"{where}.dist must be one of {sorted(DISTRIBUTIONS)}, got {kind!r}")
     cls, fields = DISTRIBUTIONS[kind]
     extra = sorted(set(spec) - {"dist", *fields})
     if extra:
-        raise ValueError(f"{where}: unknown field(s) {extra} for dist {kind!r} (takes {list(fields)})")
+        raise ValueError(
+            f"{where}: unknown field(s) {extra} for dist {kind!r} (takes {list(fields)})"
+        )
     vals = {f: _number(spec, f, where) for f in fields}
     for f in ("std", "sigma"):
         if f in vals and vals[f] <= 0:

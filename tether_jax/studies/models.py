@@ -56,7 +56,9 @@ class Option:
             return value
         if self.kind is str:
             if not isinstance(value, str) or (self.choices and value not in self.choices):
-                raise ValueError(f"{where} must be one of {list(self.choices or [])}, got {value!r}")
+                raise ValueError(
+                    f"{where} must be one of {list(self.choices or [])}, got {value!r}"
+                )
             return value
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ValueError(f"{where} must be a number, got {value!r}")
@@ -67,7 +69,9 @@ class Option:
         if value != value or value in (float("inf"), float("-inf")):
             raise ValueError(f"{where} must be finite, got {value!r}")
         if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
-            raise ValueError(f"{where} must be {'>' if self.lo_open else '>='} {self.lo:g}, got {value!r}")
+            raise ValueError(
+                f"{where} must be {'>' if self.lo_open else '>='} {self.lo:g}, got {value!r}"
+            )
         if self.hi is not None and value > self.hi:
             raise ValueError(f"{where} must be <= {self.hi:g}, got {value!r}")
         return value
@@ -142,8 +146,17 @@ def oscillator_exact(t, omega, zeta, x0, v0):
 def _oscillator_summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
     ts = jnp.linspace(0.0, o["t_end"], o["n_out"])
     y0 = jnp.stack([jnp.asarray(p["x0"], float), jnp.asarray(p["v0"], float)])
-    sol = integrate(oscillator_vector_field, y0, ts, (p["omega"], p["zeta"]), rtol=o["rtol"],
-                    atol=o["atol"], solver=o["solver"], max_steps=o["max_steps"], throw=False)
+    sol = integrate(
+        oscillator_vector_field,
+        y0,
+        ts,
+        (p["omega"], p["zeta"]),
+        rtol=o["rtol"],
+        atol=o["atol"],
+        solver=o["solver"],
+        max_steps=o["max_steps"],
+        throw=False,
+    )
     x, v = sol.ys[:, 0], sol.ys[:, 1]
     return {
         "max_abs_x": jnp.max(jnp.abs(x)),

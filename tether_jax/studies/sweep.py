@@ -154,7 +154,8 @@ def stack_members(build: Callable[..., PyTree], columns: Mapping[str, Any]) -> P
 
     Example:
         >>> import jax.numpy as jnp
-        >>> b = stack_members(lambda a, b: {"a": a, "c": jnp.zeros(3)}, {"a": [1., 2.], "b": [0., 0.]})
+        >>> build = lambda a, b: {"a": a, "c": jnp.zeros(3)}
+        >>> b = stack_members(build, {"a": [1.0, 2.0], "b": [0.0, 0.0]})
         >>> b["c"].shape
         (2, 3)
     """
@@ -186,8 +187,13 @@ def sweep_fingerprint(
         [k, str(v.dtype), list(v.shape), _sha(np.ascontiguousarray(v).tobytes())]
         for k, v in columns.items()
     ]
-    doc = {"format": _FORMAT, "chunk_size": chunk_size, "fn": fn_name,
-           "identity": identity, "leaves": leaves}
+    doc = {
+        "format": _FORMAT,
+        "chunk_size": chunk_size,
+        "fn": fn_name,
+        "identity": identity,
+        "leaves": leaves,
+    }
     return _sha(_canonical(doc).encode())
 
 
@@ -288,8 +294,9 @@ class _ChunkProgram:
         spec = PartitionSpec("batch")
         fn = self._call
         if partition == "shard_map":
-            fn = jax.shard_map(fn, mesh=self.sharding.mesh, in_specs=spec, out_specs=spec,
-                               check_vma=False)
+            fn = jax.shard_map(
+                fn, mesh=self.sharding.mesh, in_specs=spec, out_specs=spec, check_vma=False
+            )
         jitted = jax.jit(fn, in_shardings=self.sharding, out_shardings=self.sharding)
         return jitted.lower(leaves).compile()
 
@@ -309,7 +316,8 @@ class _ChunkProgram:
                         f"({type(e).__name__}: {str(e).splitlines()[0][:200]}); falling back "
                         "to a sharded jit, whose batched solver loop synchronises the devices "
                         "at every step.",
-                        RuntimeWarning, stacklevel=3,
+                        RuntimeWarning,
+                        stacklevel=3,
                     )
                     mode = "gspmd"
             if self.compiled is None:
@@ -415,7 +423,11 @@ def run_sweep(
     require_x64()
     if partition not in ("auto", "shard_map", "gspmd"):
         raise ValueError(f"`partition` must be 'auto', 'shard_map' or 'gspmd', got {partition!r}.")
-    if not isinstance(chunk_size, int | np.integer) or isinstance(chunk_size, bool) or chunk_size < 1:
+    if (
+        not isinstance(chunk_size, int | np.integer)
+        or isinstance(chunk_size, bool)
+        or chunk_size < 1
+    ):
         raise ValueError(f"`chunk_size` must be a positive integer, got {chunk_size!r}.")
     columns, static, treedef, n = batch_leaves(batch)
     names = list(columns)
@@ -434,15 +446,23 @@ def run_sweep(
     out = Path(out_dir) if out_dir is not None else None
     chunk_dir = out / CHUNK_DIR if out is not None else None
     if out is not None:
-        manifest = {"format": _FORMAT, "fingerprint": fingerprint, "n_members": n,
-                    "chunk_size": chunk, "n_chunks": n_chunks, "identity": identity}
+        manifest = {
+            "format": _FORMAT,
+            "fingerprint": fingerprint,
+            "n_members": n,
+            "chunk_size": chunk,
+            "n_chunks": n_chunks,
+            "identity": identity,
+        }
         _check_manifest(out, manifest)
         if writer:
             chunk_dir.mkdir(parents=True, exist_ok=True)
             for stale in chunk_dir.glob(".chunk_*.tmp-*"):
                 stale.unlink(missing_ok=True)
             if not (out / MANIFEST).exists():
-                _atomic_write_bytes(out / MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode())
+                _atomic_write_bytes(
+                    out / MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode()
+                )
 
     program = _ChunkProgram(fn, static, treedef, names, padded, devices, partition)
     results: list[dict[str, np.ndarray] | None] = [None] * n_chunks
@@ -453,9 +473,11 @@ def run_sweep(
             if path.exists():
                 ds = _load_dataset(path)
                 start, stop = i * chunk, min((i + 1) * chunk, n)
-                if (ds.attrs.get("fingerprint") != fingerprint
-                        or int(ds.attrs.get("start", -1)) != start
-                        or int(ds.attrs.get("stop", -1)) != stop):
+                if (
+                    ds.attrs.get("fingerprint") != fingerprint
+                    or int(ds.attrs.get("start", -1)) != start
+                    or int(ds.attrs.get("stop", -1)) != stop
+                ):
                     raise SweepMismatchError(
                         f"chunk file {str(path)!r} does not belong to this sweep (its "
                         "fingerprint or member range differs); delete the folder or use another."
@@ -464,8 +486,15 @@ def run_sweep(
                 n_resumed += 1
 
     run_s = 0.0
-    bar = tqdm(total=n_chunks, initial=n_resumed, unit="chunk", desc="sweep",
-               disable=not progress, file=sys.stderr, dynamic_ncols=True)
+    bar = tqdm(
+        total=n_chunks,
+        initial=n_resumed,
+        unit="chunk",
+        desc="sweep",
+        disable=not progress,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
     n_failed = sum(int((~r["success"].astype(bool)).sum()) for r in results if r is not None)
     bar.set_postfix(failed=n_failed)
     keys: list[str] | None = next((list(r) for r in results if r is not None), None)
@@ -509,20 +538,28 @@ def run_sweep(
     coords = {MEMBER: np.arange(n)}
     coords.update({k: (_dims(k, v), v) for k, v in columns.items()})
     n_failed = int((~data["success"]).sum())
-    ds_attrs = {"fingerprint": fingerprint, "n_failed": n_failed,
-                "identity": _canonical(identity)}
+    ds_attrs = {"fingerprint": fingerprint, "n_failed": n_failed, "identity": _canonical(identity)}
     ds_attrs.update({k: _to_attr(v) for k, v in (attrs or {}).items()})
-    dataset = xr.Dataset({k: (_dims(k, v), v) for k, v in data.items()}, coords=coords,
-                         attrs=ds_attrs)
+    dataset = xr.Dataset(
+        {k: (_dims(k, v), v) for k, v in data.items()}, coords=coords, attrs=ds_attrs
+    )
     path = None
     if out is not None:
         path = out / DATASET
         if writer:
             _atomic_write_dataset(dataset, path)
-    return SweepResult(dataset=dataset, n_failed=n_failed, failed=failed_members(dataset),
-                       n_chunks=n_chunks, n_resumed=n_resumed, n_devices=len(devices),
-                       partition=program.partition,
-                       compile_s=program.compile_s, run_s=run_s, path=path)
+    return SweepResult(
+        dataset=dataset,
+        n_failed=n_failed,
+        failed=failed_members(dataset),
+        n_chunks=n_chunks,
+        n_resumed=n_resumed,
+        n_devices=len(devices),
+        partition=program.partition,
+        compile_s=program.compile_s,
+        run_s=run_s,
+        path=path,
+    )
 
 
 def load_sweep(path: str | os.PathLike):

@@ -20,11 +20,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..solve import SOLVERS
-from .models import Option, register_model, SweepModel
+from .models import Option, SweepModel, register_model
 
-INITIAL = {"theta0": 0.1, "alpha0": 0.3, "phi0": 0.0,
-           "theta_rate0": 0.0, "alpha_rate0": 0.0, "phi_rate0": 0.0}
-"""Initial attitude [rad] and rates [rad/s]: the paper's case (theta, alpha, phi) = (0.1, 0.3, 0)."""
+INITIAL = {
+    "theta0": 0.1,
+    "alpha0": 0.3,
+    "phi0": 0.0,
+    "theta_rate0": 0.0,
+    "alpha_rate0": 0.0,
+    "phi_rate0": 0.0,
+}
+"""Initial attitude [rad] and rates [rad/s]: the paper's case (0.1, 0.3, 0) rad."""
 
 
 def tow_summaries(result, params) -> dict[str, Any]:
@@ -58,16 +64,27 @@ def tow_summaries(result, params) -> dict[str, Any]:
 
 
 def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
-    from ..tow import critical_length, simulate, TowParams
+    from ..tow import TowParams, critical_length, simulate
     from ..tow.params import PARAM_NAMES
 
     params = TowParams(**{k: jnp.asarray(p[k], float) for k in PARAM_NAMES})
     angles0 = jnp.stack([jnp.asarray(p[k], float) for k in ("theta0", "alpha0", "phi0")])
-    rates0 = jnp.stack([jnp.asarray(p[k], float)
-                        for k in ("theta_rate0", "alpha_rate0", "phi_rate0")])
-    res = simulate(params, angles0, rates0, t_end=o["t_end"], n_out=o["n_out"],
-                   model=o["variant"], rtol=o["rtol"], atol=o["atol"], solver=o["solver"],
-                   max_steps=o["max_steps"], throw=False)
+    rates0 = jnp.stack(
+        [jnp.asarray(p[k], float) for k in ("theta_rate0", "alpha_rate0", "phi_rate0")]
+    )
+    res = simulate(
+        params,
+        angles0,
+        rates0,
+        t_end=o["t_end"],
+        n_out=o["n_out"],
+        model=o["variant"],
+        rtol=o["rtol"],
+        atol=o["atol"],
+        solver=o["solver"],
+        max_steps=o["max_steps"],
+        throw=False,
+    )
     out = tow_summaries(res, params)
     if o["critical_length"]:
         circular = o["variant"] if o["variant"] in ("paper", "exact") else "paper"
@@ -100,8 +117,12 @@ def tow_model() -> SweepModel:
         name="tow",
         parameters=parameters,
         options={
-            "variant": Option("paper", str, "tow model: paper | exact | orbit | linear",
-                              choices=tuple(MODEL_NAMES)),
+            "variant": Option(
+                "paper",
+                str,
+                "tow model: paper | exact | orbit | linear",
+                choices=tuple(MODEL_NAMES),
+            ),
             "t_end": Option(3000.0, float, "horizon [s]", lo=0.0, lo_open=True),
             "n_out": Option(301, int, "save times over [0, t_end] (slack/peaks use them)", lo=2),
             "rtol": Option(1e-9, float, "relative tolerance", lo=0.0, lo_open=True),
