@@ -15,7 +15,6 @@ from tether_jax.environment import J2Gravity, PointMassGravity
 from tether_jax.tether import (
     BeadChain,
     ChainState,
-    KinematicLaw,
     OrbitParams,
     TetherEnvironment,
     TetherSystem,
