@@ -130,3 +130,13 @@ def test_load_config_reports_file_and_toml_errors(tmp_path):
 
     with pytest.raises(ValueError, match="`omega` must be > 0"):  # checked before compiling
         run_config(load_config(ok), progress=False)
+
+
+def test_example_configs_are_valid():
+    from pathlib import Path
+
+    configs = sorted((Path(__file__).parents[1] / "experiments" / "configs").glob("sweep_*.toml"))
+    assert len(configs) >= 4
+    sizes = {p.stem: load_config(p).n_members for p in configs}
+    assert sizes["sweep_tow_design_map"] == 16 * 12
+    assert sizes["sweep_tow_fuel_mc"] == 2000 and sizes["sweep_deploy_stage1_mc"] == 4000
