@@ -137,10 +137,10 @@ def main(argv=None) -> int:
     )
     axes_h[0].legend(fontsize=8)
     ax_t.axhline(0.0, color="k", lw=0.8)
+    ax_t.set_yscale("symlog", linthresh=1e-2)
     ax_t.set(
         xlabel="fuel mass m3 [kg]",
         ylabel="min tension [N]",
-        yscale="symlog",
         title="Minimum tension vs fuel mass (slack below 0)",
     )
     ax_t.legend(fontsize=8, markerscale=3)
