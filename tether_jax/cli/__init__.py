@@ -10,7 +10,7 @@ import sys
 from ._common import ArgumentParser, CliError
 
 # Command-group modules, in the order they appear in ``--help``.
-_GROUPS = ("tow", "env", "deploy", "studies")
+_GROUPS = ("tow", "env", "deploy", "studies", "design")
 
 
 def build_parser() -> ArgumentParser:

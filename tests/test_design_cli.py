@@ -1,0 +1,47 @@
+"""``tether-jax optimise``: argument errors exit 2 with one line; a tiny real run writes
+the history, the optimum and the figures."""
+
+import json
+
+import pytest
+
+from tether_jax.cli import main
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["optimise", "tow", "--steps", "0"], "--steps must be >= 1"),
+    (["optimise", "deploy", "--robust", "4"], "--robust applies to `optimise tow` only"),
+    (["optimise", "tow", "--robust", "1"], "--robust must be 0"),
+    (["optimise", "tow", "--grid-points", "1"], "--grid-points must be >= 2"),
+    (["optimise", "deploy", "--verify-n-max", "2"], "--verify-n-max must be 0"),
+    (["optimise", "tow", "--min-tension", "-1"], "--min-tension must be in"),
+])
+def test_bad_arguments_exit_2_with_one_line(argv, message, capsys):
+    with pytest.raises(SystemExit) as e:
+        code = main(argv)
+        raise SystemExit(code)
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_unknown_target_is_rejected(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["optimise", "rocket"])
+    assert e.value.code == 2 and "invalid choice" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_tiny_deploy_run_writes_outputs(tmp_path, capsys):
+    out = tmp_path / "opt"
+    code = main(["optimise", "deploy", "--steps", "3", "--no-check", "--grid-points", "2",
+                 "--verify-n-max", "0", "--window", "600", "--out", str(out), "--json"])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["grid"]["members"] == 16 and summary["gradient_check_max_rel_error"] is None
+    hist = json.loads((out / "history.json").read_text())
+    assert len(hist["objective"]) == 3 and len(hist["x"][0]) == 4
+    opt = json.loads((out / "optimum.json").read_text())
+    assert opt["optimum"]["objective"] <= opt["start"]["objective"] * (1 + 1e-12)
+    for name in ("history.png", "grid.png", "deployment.png"):
+        assert (out / name).stat().st_size > 0

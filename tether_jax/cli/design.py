@@ -1,0 +1,171 @@
+"""``tether-jax optimise tow|deploy``: gradient-based design (optax, augmented Lagrangian).
+
+``tow``: tether length, thrust and a smooth thrust ramp minimising the time-mean of
+theta^2 + alpha^2 + phi^2 from the paper's initial attitude, tension >= --min-tension
+(``--robust M``: objective averaged over M fuel masses drawn in [10, 1000] kg).
+``deploy``: the scenario-1 law minimising the post-deployment libration phi on the
+two-body model, tension >= --min-tension, verified on the N-mass chain.
+Each run checks the gradient against central differences at the start, optimises, and
+confirms the optimum on a vmapped grid. ``--out DIR`` writes ``optimum.json`` (everything
+but the per-step history), ``history.json`` and PNG figures.
+"""
+
+import json
+import os
+
+from ._common import CliError, _jsonable, emit_json, finite_float
+
+
+def register(subparsers) -> None:
+    """Add the ``optimise`` command."""
+    p = subparsers.add_parser("optimise", help="gradient-based design of the tow or the deployment",
+                              description=__doc__.splitlines()[0])
+    p.add_argument("target", choices=("tow", "deploy"), help="what to design")
+    p.add_argument("--steps", type=int, default=None,
+                   help="optimiser steps (default: tow 100, deploy 60)")
+    p.add_argument("--out", default=None, metavar="DIR", help="write JSON and PNG figures here")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--min-tension", type=finite_float("--min-tension", 0.0, lo_open=True),
+                   default=None, help="T_min [N] (default: tow 0.5, deploy 0.02)")
+    p.add_argument("--learning-rate", type=finite_float("--learning-rate", 0.0, lo_open=True),
+                   default=None, help="Adam step in the unconstrained variables "
+                                      "(default: tow 0.1, deploy 0.05)")
+    p.add_argument("--grid-points", type=int, default=3,
+                   help="grid points per variable around the optimum (default 3)")
+    p.add_argument("--grid-half-width", type=finite_float("--grid-half-width", 0.0, 1.0,
+                                                          lo_open=True), default=0.05,
+                   help="grid half-width as a fraction of each bound range (default 0.05)")
+    p.add_argument("--no-check", action="store_true",
+                   help="skip the finite-difference gradient check")
+    p.add_argument("--horizon", type=finite_float("--horizon", 0.0, lo_open=True),
+                   default=3000.0, help="tow: objective horizon [s] (default 3000)")
+    p.add_argument("--robust", type=int, default=0, metavar="M",
+                   help="tow: average over M fuel masses (0: nominal fuel; default 0)")
+    p.add_argument("--seed", type=int, default=0, help="tow --robust: PRNG seed (default 0)")
+    p.add_argument("--window", type=finite_float("--window", 0.0, lo_open=True),
+                   default=5400.0, help="deploy: post-deployment window [s] (default 5400)")
+    p.add_argument("--verify-n-max", type=int, default=10,
+                   help="deploy: N_max of the N-mass check (0: skip; default 10)")
+    p.set_defaults(func=run_optimise)
+
+
+def _validate(args) -> None:
+    if args.steps is not None and args.steps < 1:
+        raise CliError(f"--steps must be >= 1, got {args.steps}")
+    if args.grid_points < 2:
+        raise CliError(f"--grid-points must be >= 2, got {args.grid_points}")
+    if args.robust < 0 or args.robust == 1:
+        raise CliError(f"--robust must be 0 (nominal) or >= 2 fuel members, got {args.robust}")
+    if args.target == "deploy" and args.robust:
+        raise CliError("--robust applies to `optimise tow` only")
+    if args.verify_n_max not in (0,) and args.verify_n_max < 3:
+        raise CliError(f"--verify-n-max must be 0 (skip) or >= 3, got {args.verify_n_max}")
+    if args.out:
+        try:
+            os.makedirs(args.out, exist_ok=True)
+        except OSError as e:
+            raise CliError(f"--out: cannot create {args.out!r}: {e.strerror}") from None
+
+
+def _summary(rep: dict) -> dict:
+    out = {k: rep[k] for k in ("names", "baseline", "start", "optimum", "improvement",
+                               "feasible", "problem")}
+    gc = rep["gradient_check"]
+    out["gradient_check_max_rel_error"] = None if gc is None else gc["max_rel_error"]
+    g = rep["grid"]
+    out["grid"] = {k: g[k] for k in ("best_x", "best_objective", "centre_objective",
+                                     "centre_feasible", "confirmed")}
+    out["grid"]["members"] = int(len(g["objective"]))
+    for k in ("fine_check", "validation", "laws", "two_body", "n_mass"):
+        if k in rep:
+            out[k] = rep[k]
+    return out
+
+
+def _write(args, rep: dict, runs: dict, min_tension: float) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..design import plotting
+
+    files = []
+
+    def dump(name, obj):
+        path = os.path.join(args.out, name)
+        with open(path, "w", encoding="utf-8") as fh:
+            json.dump(_jsonable(obj), fh, indent=1)
+        files.append(path)
+
+    dump("optimum.json", {k: v for k, v in rep.items() if k != "history"})
+    dump("history.json", {"names": rep["names"], **rep["history"]})
+    title = f"optimise {args.target}"
+    figs = {"history.png": plotting.plot_history(rep, title)[0],
+            "grid.png": plotting.plot_grid(rep, title)[0]}
+    if args.target == "tow":
+        figs["trajectories.png"] = plotting.plot_tow_runs(runs, min_tension, title)[0]
+    else:
+        figs["deployment.png"] = plotting.plot_deploy_runs(runs, min_tension, title)[0]
+    for name, fig in figs.items():
+        path = os.path.join(args.out, name)
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+    return files
+
+
+def run_optimise(args) -> int:
+    """Handler of ``tether-jax optimise``."""
+    _validate(args)
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from .. import design
+
+    if args.target == "tow":
+        T_min = 0.5 if args.min_tension is None else args.min_tension
+        rep = design.tow_report(steps=args.steps or 100, fuel_members=args.robust,
+                                seed=args.seed, min_tension=T_min, horizon=args.horizon,
+                                learning_rate=args.learning_rate or 0.1,
+                                grid_points=args.grid_points,
+                                grid_half_width=args.grid_half_width, check=not args.no_check)
+        runs = {}
+        if args.out:
+            prob = design.TowDesignProblem(min_tension=T_min, horizon=args.horizon)
+            run = eqx.filter_jit(lambda p, x: p.run(x))
+            for name in ("baseline", "optimum"):
+                runs[name] = run(prob, jnp.asarray(rep[name]["x"]))
+    else:
+        T_min = 0.02 if args.min_tension is None else args.min_tension
+        rep = design.deploy_report(steps=args.steps or 60, min_tension=T_min,
+                                   window=args.window, learning_rate=args.learning_rate or 0.05,
+                                   grid_points=args.grid_points,
+                                   grid_half_width=args.grid_half_width,
+                                   verify_n_max=args.verify_n_max, check=not args.no_check)
+        runs = {}
+        if args.out:
+            prob = design.DeployDesignProblem(min_tension=T_min, window=args.window)
+            run = eqx.filter_jit(lambda p, x, n: p.run(x, n))
+            for name in ("baseline", "optimum"):
+                runs[f"{name} (2-body)"] = run(prob, jnp.asarray(rep[name]["x"]), 2)
+            if args.verify_n_max:
+                runs[f"optimum (N = {args.verify_n_max})"] = run(
+                    prob, jnp.asarray(rep["optimum"]["x"]), args.verify_n_max)
+    summary = _summary(rep)
+    if args.out:
+        summary["files"] = _write(args, rep, runs, T_min)
+    if args.json:
+        emit_json(summary)
+    else:
+        names = rep["names"]
+        xo = ", ".join(f"{n}={v:.4g}" for n, v in zip(names, rep["optimum"]["x"], strict=True))
+        gc = summary["gradient_check_max_rel_error"]
+        print(f"optimise {args.target}: objective {rep['baseline']['objective']:.5g} (paper) -> "
+              f"{rep['optimum']['objective']:.5g} (x{rep['improvement']:.3g}) at {xo}; "
+              f"constraint g = {rep['optimum']['constraints'][0]:.3g}; "
+              f"gradient check rel. error = {'skipped' if gc is None else f'{gc:.2e}'}; "
+              f"grid ({summary['grid']['members']} points) confirmed = "
+              f"{summary['grid']['confirmed']}")
+    ok = rep["feasible"] and rep["optimum"]["success"]
+    return 0 if ok else 1

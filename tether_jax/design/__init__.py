@@ -1,0 +1,50 @@
+"""Gradient-based design on top of the models (optax, augmented Lagrangian, autodiff).
+
+- :mod:`tether_jax.design.tow`: tether length, thrust level and a smooth thrust ramp of the
+  slosh tow, minimising the debris oscillation subject to a minimum tension; nominal and
+  robust (Monte-Carlo over the fuel mass inside the loss).
+- :mod:`tether_jax.design.deploy`: the scenario-1 deployment law (consistent with (23) by
+  construction), minimising the post-deployment libration subject to a minimum tension on
+  the two-body model, verified on the N-mass chain with bead insertion.
+
+Shared machinery: :class:`Box` (bounds by reparametrisation), :func:`soft_min`,
+:func:`optimise` (one ``eqx.filter_jit`` per optax step), :func:`check_gradient` (central
+finite differences), :func:`grid_search` (vmapped grid around an optimum) and
+:func:`design_report`. See ``docs/design.md``.
+"""
+
+from ._optim import Box as Box
+from ._optim import Evaluation as Evaluation
+from ._optim import OptimisationResult as OptimisationResult
+from ._optim import check_gradient as check_gradient
+from ._optim import design_report as design_report
+from ._optim import evaluate_design as evaluate_design
+from ._optim import grid_search as grid_search
+from ._optim import objective_and_constraints as objective_and_constraints
+from ._optim import optimise as optimise
+from ._optim import soft_min as soft_min
+from .deploy import DEPLOY_NAMES as DEPLOY_NAMES
+from .deploy import DeployDesignProblem as DeployDesignProblem
+from .deploy import DeployRun as DeployRun
+from .deploy import default_deploy_box as default_deploy_box
+from .deploy import deploy_report as deploy_report
+from .deploy import deployment_summary as deployment_summary
+from .deploy import design_from_law as design_from_law
+from .deploy import law_from_design as law_from_design
+from .deploy import libration_measure as libration_measure
+from .deploy import paper_deploy_design as paper_deploy_design
+from .deploy import verify_deployment as verify_deployment
+from .tow import TOW_NAMES as TOW_NAMES
+from .tow import RampedTow as RampedTow
+from .tow import ThrustRamp as ThrustRamp
+from .tow import TowDesignProblem as TowDesignProblem
+from .tow import TowRun as TowRun
+from .tow import default_tow_box as default_tow_box
+from .tow import fuel_sample as fuel_sample
+from .tow import fuel_statistics as fuel_statistics
+from .tow import oscillation_measure as oscillation_measure
+from .tow import paper_tow_design as paper_tow_design
+from .tow import simulate_ramped as simulate_ramped
+from .tow import smooth_step as smooth_step
+from .tow import tow_report as tow_report
+from .tow import tow_start_design as tow_start_design

@@ -1,0 +1,388 @@
+"""The optimisation machinery shared by the tow and deployment designs.
+
+- :class:`Box`: bounds on the physical design variables, enforced by reparametrisation
+  (``x = lo + (hi - lo) sigmoid(z)``, or the same on ``log x`` for variables that span
+  decades), so the optimiser works on an unconstrained ``z``.
+- :func:`soft_min`: a smooth lower bound of ``min(x)`` for the tension constraints.
+- :func:`optimise`: Adam (optax) on an augmented Lagrangian of an objective ``J(x)`` and
+  inequality constraints ``g(x) <= 0``; each step (merit, its gradient, the optax update
+  and the multiplier update) is one ``eqx.filter_jit`` program.
+- :func:`check_gradient`: autodiff against central finite differences.
+- :func:`grid_search`: the design evaluated (``vmap``) on a product grid around a point.
+"""
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+from jaxtyping import Array, Bool, Float
+
+
+class Box(eqx.Module):
+    """Bounds ``lower <= x <= upper`` on named design variables, by reparametrisation.
+
+    Attributes:
+        names: variable names (static).
+        lower, upper: bounds in physical units, shape ``(vars,)``.
+        log: per variable, whether the sigmoid acts on ``log x`` (static; needs
+            ``lower > 0``).
+
+    Example:
+        >>> box = Box(("l1", "F"), [10.0, 0.1], [200.0, 3.0], (False, True))
+        >>> x = box.to_physical(box.to_unconstrained(jnp.array([30.0, 2.0])))
+        >>> [round(float(v), 6) for v in x]
+        [30.0, 2.0]
+    """
+
+    names: tuple[str, ...] = eqx.field(static=True)
+    lower: Float[Array, " vars"] = eqx.field(converter=lambda x: jnp.asarray(x, float))
+    upper: Float[Array, " vars"] = eqx.field(converter=lambda x: jnp.asarray(x, float))
+    log: tuple[bool, ...] = eqx.field(static=True)
+
+    def __check_init__(self):
+        n = len(self.names)
+        if self.lower.shape != (n,) or self.upper.shape != (n,) or len(self.log) != n:
+            raise ValueError(f"`lower`, `upper` and `log` need one entry per name {self.names}.")
+        lo, hi = np.asarray(self.lower), np.asarray(self.upper)
+        if not np.all(lo < hi):
+            raise ValueError(f"every lower bound must be < its upper bound, got {lo} and {hi}.")
+        if any(lg and lv <= 0 for lg, lv in zip(self.log, lo, strict=True)):
+            raise ValueError("log-scaled variables need a positive lower bound.")
+
+    def _ends(self):
+        lg = jnp.asarray(self.log)
+        return (jnp.where(lg, jnp.log(jnp.where(lg, self.lower, 1.0)), self.lower),
+                jnp.where(lg, jnp.log(jnp.where(lg, self.upper, 1.0)), self.upper), lg)
+
+    def to_physical(self, z: Float[Array, " vars"]) -> Float[Array, " vars"]:
+        """Physical design ``x`` (inside the bounds) from unconstrained ``z``."""
+        a, b, lg = self._ends()
+        s = a + (b - a) * jax.nn.sigmoid(z)
+        return jnp.clip(jnp.where(lg, jnp.exp(s), s), self.lower, self.upper)
+
+    def to_unconstrained(self, x: Float[Array, " vars"]) -> Float[Array, " vars"]:
+        """Inverse of :meth:`to_physical`; ``x`` must lie strictly inside the bounds."""
+        a, b, lg = self._ends()
+        x = jnp.asarray(x, float)
+        s = jnp.where(lg, jnp.log(jnp.where(lg, x, 1.0)), x)
+        u = (s - a) / (b - a)
+        return jnp.log(u) - jnp.log1p(-u)
+
+    def clip(self, x: Float[Array, "... vars"]) -> Float[Array, "... vars"]:
+        """``x`` clipped into the bounds."""
+        return jnp.clip(x, self.lower, self.upper)
+
+    def as_dict(self, x) -> dict[str, float]:
+        """``{name: value}`` of a concrete design."""
+        return {k: float(v) for k, v in zip(self.names, np.asarray(x), strict=True)}
+
+
+def soft_min(x: Float[Array, " n"], scale: float | Float[Array, ""]) -> Float[Array, ""]:
+    """Smooth lower bound of ``min(x)``: ``-scale * log(sum(exp(-x / scale)))``.
+
+    It never exceeds ``min(x)`` and is within ``scale * log(n)`` of it, so a constraint
+    ``soft_min(T) >= T_min`` is conservative.
+    """
+    x = jnp.ravel(x)
+    return -scale * jax.nn.logsumexp(-x / scale)
+
+
+class Evaluation(eqx.Module):
+    """Objective and constraints of one design.
+
+    Attributes:
+        objective: the quantity minimised (dimensionless or as documented by the problem).
+        constraints: ``g(x)``, shape ``(constraints,)``; feasible where all are ``<= 0``.
+        success: every solve behind the evaluation reached its end.
+    """
+
+    objective: Float[Array, ""]
+    constraints: Float[Array, " constraints"]
+    success: Bool[Array, ""]
+
+
+class _ALState(eqx.Module):
+    multipliers: Float[Array, " constraints"]
+    penalty: Float[Array, ""]
+    count: Any
+
+
+def _merit(z, box, evaluate, scale, al: _ALState):
+    ev = evaluate(box.to_physical(z))
+    mu, lam = al.penalty, al.multipliers
+    shifted = jnp.maximum(0.0, lam / mu + ev.constraints)
+    aug = 0.5 * mu * jnp.sum(shifted**2 - (lam / mu) ** 2)
+    return ev.objective / scale + aug, ev
+
+
+@eqx.filter_jit
+def _step(z, opt_state, al: _ALState, box, evaluate, scale, optimiser, update_every):
+    (merit, ev), grad = jax.value_and_grad(_merit, has_aux=True)(z, box, evaluate, scale, al)
+    grad = jnp.where(jnp.isfinite(grad), grad, 0.0)
+    updates, opt_state = optimiser.update(grad, opt_state, z)
+    z_new = optax.apply_updates(z, updates)
+    count = al.count + 1
+    new_lam = jnp.maximum(0.0, al.multipliers + al.penalty * ev.constraints)
+    lam = jnp.where(count % update_every == 0, new_lam, al.multipliers)
+    info = dict(merit=merit, objective=ev.objective, constraints=ev.constraints,
+                success=ev.success, grad_norm=jnp.linalg.norm(grad), multipliers=al.multipliers)
+    return z_new, opt_state, _ALState(lam, al.penalty, count), info
+
+
+class OptimisationResult(eqx.Module):
+    """Output of :func:`optimise` (NumPy arrays, one row per step).
+
+    Attributes:
+        names: design variable names.
+        x0: start design, ``(vars,)``.
+        x_best: best feasible iterate (lowest objective with every ``g <= tol``), or the
+            last iterate when none is feasible.
+        best_step: its step index.
+        history: ``{"x": (steps, vars), "objective": (steps,), "constraints":
+            (steps, constraints), "merit", "grad_norm", "multipliers", "success"}``; row
+            ``k`` is evaluated at the design *before* update ``k``.
+        feasible: whether ``x_best`` satisfied the constraints during the run.
+    """
+
+    names: tuple[str, ...] = eqx.field(static=True)
+    x0: np.ndarray
+    x_best: np.ndarray
+    best_step: int = eqx.field(static=True)
+    history: dict
+    feasible: bool = eqx.field(static=True)
+
+
+def optimise(
+    evaluate: Callable[[Float[Array, " vars"]], Evaluation],
+    box: Box,
+    x0: Sequence[float] | Float[Array, " vars"],
+    *,
+    steps: int = 100,
+    learning_rate: float = 0.05,
+    penalty: float = 20.0,
+    update_every: int = 10,
+    objective_scale: float | None = None,
+    feasibility_tol: float = 0.0,
+    callback: Callable[[int, dict], None] | None = None,
+) -> OptimisationResult:
+    """Minimise ``evaluate(x).objective`` subject to ``evaluate(x).constraints <= 0``.
+
+    Augmented Lagrangian (Powell-Hestenes-Rockafellar form for inequalities):
+    ``J(x)/s + mu/2 sum(max(0, lam/mu + g)^2 - (lam/mu)^2)`` minimised by Adam over the
+    unconstrained ``z`` of ``box``; the multipliers are updated ``lam <- max(0, lam + mu
+    g)`` every ``update_every`` steps. One compiled step does all of it.
+
+    Args:
+        evaluate: design ``x`` (physical units, inside ``box``) -> :class:`Evaluation`;
+            must be differentiable and traceable.
+        box: bounds (:class:`Box`).
+        x0: start design, strictly inside the bounds.
+        steps: optimiser steps.
+        learning_rate: Adam step size in ``z``.
+        penalty: ``mu`` (constraints should be scaled to O(1)).
+        update_every: steps between multiplier updates.
+        objective_scale: ``s``; default ``|J(x0)|``.
+        feasibility_tol: constraint tolerance for the best-iterate selection.
+        callback: called as ``callback(step, info)`` with the step's NumPy values.
+
+    Returns:
+        :class:`OptimisationResult`.
+    """
+    if not isinstance(steps, int) or steps < 1:
+        raise ValueError(f"`steps` must be a positive int, got {steps!r}.")
+    x0 = jnp.asarray(x0, float)
+    z = box.to_unconstrained(x0)
+    if not bool(jnp.all(jnp.isfinite(z))):
+        raise ValueError(f"`x0` = {np.asarray(x0)} must lie strictly inside the bounds "
+                         f"[{np.asarray(box.lower)}, {np.asarray(box.upper)}].")
+    if objective_scale is None:
+        objective_scale = float(jnp.abs(evaluate_design(evaluate, x0).objective))
+        objective_scale = objective_scale if objective_scale > 0 else 1.0
+    optimiser = optax.adam(learning_rate)
+    opt_state = optimiser.init(z)
+    n_con = evaluate_shape(evaluate, x0)
+    al = _ALState(jnp.zeros(n_con), jnp.asarray(float(penalty)), jnp.asarray(0))
+    scale = jnp.asarray(objective_scale)
+    rows: list[dict] = []
+    for k in range(steps):
+        x_k = np.asarray(box.to_physical(z))
+        z, opt_state, al, info = _step(z, opt_state, al, box, evaluate, scale, optimiser,
+                                       update_every)
+        info = {key: np.asarray(v) for key, v in info.items()} | {"x": x_k}
+        rows.append(info)
+        if callback is not None:
+            callback(k, info)
+    history = {key: np.stack([r[key] for r in rows]) for key in rows[0]}
+    ok = history["success"] & np.all(history["constraints"] <= feasibility_tol, axis=1)
+    obj = np.where(ok, history["objective"], np.inf)
+    feasible = bool(np.any(ok))
+    best = int(np.argmin(obj)) if feasible else steps - 1
+    return OptimisationResult(box.names, np.asarray(x0), history["x"][best], best, history,
+                              feasible)
+
+
+@eqx.filter_jit
+def evaluate_design(evaluate, x: Float[Array, " vars"]) -> Evaluation:
+    """``evaluate(x)``, compiled once per problem structure (``evaluate`` is an Equinox
+    module: its arrays are traced)."""
+    return evaluate(x)
+
+
+@eqx.filter_jit
+def _evaluate_batch(evaluate, X):
+    return jax.vmap(evaluate)(X)
+
+
+def evaluate_shape(evaluate, x0) -> int:
+    """Number of constraints of ``evaluate`` (from an abstract evaluation, no solve)."""
+    out = eqx.filter_eval_shape(evaluate, jnp.asarray(x0, float))
+    return int(out.constraints.shape[0])
+
+
+def check_gradient(
+    fn: Callable[[Float[Array, " vars"]], Float[Array, "..."]],
+    x: Float[Array, " vars"],
+    rel_step: float = 1e-4,
+) -> dict[str, Any]:
+    """Jacobian of ``fn`` (scalar or 1-D output) by autodiff and by central differences.
+
+    Args:
+        fn: function of a design vector, returning a scalar or a ``(outputs,)`` array.
+        x: the point.
+        rel_step: finite-difference step ``h_i = rel_step * max(|x_i|, 1e-3)``.
+
+    Returns:
+        ``{"autodiff": (outputs, vars), "finite_difference": (outputs, vars),
+        "rel_error": (outputs,)}`` with ``rel_error[k] = max_i |ad - fd| / max_i |fd|``
+        for output ``k``, and ``"max_rel_error"``.
+    """
+    x = jnp.asarray(x, float)
+    vec = lambda x: jnp.atleast_1d(fn(x))
+    f = eqx.filter_jit(vec)
+    ad = np.asarray(eqx.filter_jit(jax.jacrev(vec))(x))
+    fd = np.zeros_like(ad)
+    for i in range(x.shape[0]):
+        h = rel_step * max(abs(float(x[i])), 1e-3)
+        e = jnp.zeros_like(x).at[i].set(h)
+        fd[:, i] = (np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2.0 * h)
+    err = np.max(np.abs(ad - fd), axis=1) / np.maximum(np.max(np.abs(fd), axis=1), 1e-300)
+    return {"autodiff": ad, "finite_difference": fd, "rel_error": err,
+            "max_rel_error": float(np.max(err))}
+
+
+def objective_and_constraints(problem, x) -> Float[Array, " outputs"]:
+    """``(objective, *constraints)`` of ``problem(x)`` as one vector (one solve)."""
+    e = problem(x)
+    return jnp.concatenate([e.objective[None], e.constraints])
+
+
+def design_report(
+    problem: Callable[[Float[Array, " vars"]], Evaluation],
+    box: Box,
+    x0,
+    baseline,
+    *,
+    steps: int = 100,
+    learning_rate: float = 0.05,
+    penalty: float = 20.0,
+    update_every: int = 10,
+    grid_points: int = 3,
+    grid_half_width: float = 0.05,
+    check: bool = True,
+    rel_step: float = 1e-4,
+    callback: Callable[[int, dict], None] | None = None,
+) -> dict[str, Any]:
+    """The full record of one design optimisation.
+
+    Gradient check of ``(objective, constraint)`` at ``x0``; :func:`optimise` from
+    ``x0``; the baseline design evaluated; :func:`grid_search` around the optimum.
+
+    Returns:
+        a dict of NumPy values and floats: ``names``, ``x0``, ``baseline`` (design,
+        objective, constraints), ``start``, ``optimum`` (design, objective, constraints,
+        step), ``improvement`` (baseline objective / optimum objective), ``gradient_check``
+        (or ``None``), ``history`` (see :class:`OptimisationResult`), ``grid``, ``feasible``.
+    """
+    x0 = jnp.asarray(x0, float)
+    run = lambda x: evaluate_design(problem, x)
+
+    def ev(x):
+        e = run(jnp.asarray(x, float))
+        return {"x": np.asarray(x, float), "objective": float(e.objective),
+                "constraints": np.asarray(e.constraints), "success": bool(e.success)}
+
+    gc = None
+    if check:
+        gc = check_gradient(lambda x: objective_and_constraints(problem, x), x0, rel_step)
+    res = optimise(problem, box, x0, steps=steps, learning_rate=learning_rate,
+                   penalty=penalty, update_every=update_every, callback=callback)
+    base, start, opt = ev(baseline), ev(x0), ev(res.x_best)
+    grid = grid_search(problem, box, res.x_best, half_width=grid_half_width,
+                       points=grid_points)
+    return {"names": box.names, "bounds": {"lower": np.asarray(box.lower),
+                                           "upper": np.asarray(box.upper)},
+            "baseline": base, "start": start, "optimum": opt | {"step": res.best_step},
+            "improvement": base["objective"] / opt["objective"], "feasible": res.feasible,
+            "gradient_check": gc, "history": res.history, "grid": grid}
+
+
+def grid_search(
+    evaluate: Callable[[Float[Array, " vars"]], Evaluation],
+    box: Box,
+    centre: Sequence[float] | Float[Array, " vars"],
+    *,
+    half_width: float | Sequence[float] = 0.1,
+    points: int = 5,
+    chunk: int = 256,
+    feasibility_tol: float = 0.0,
+) -> dict[str, Any]:
+    """Evaluate the design on a product grid around ``centre`` (vmapped, chunked).
+
+    Each axis holds ``points`` values ``centre_i + w_i (upper_i - lower_i) * linspace(-1,
+    1)`` clipped into the bounds (``w_i = half_width``, a fraction of the bound range).
+    The grid is built with :func:`tether_jax.studies.grid`.
+
+    Returns:
+        ``{"x": (members, vars), "objective": (members,), "feasible": (members,),
+        "max_constraint": (members,), "best_x", "best_objective", "centre_objective",
+        "centre_feasible", "confirmed"}``: ``confirmed`` when no feasible grid point has a
+        lower objective than the centre by more than ``1e-9`` relative.
+    """
+    from ..studies import grid as product_grid
+
+    centre = np.asarray(centre, float)
+    w = np.broadcast_to(np.asarray(half_width, float), centre.shape)
+    lo, hi = np.asarray(box.lower), np.asarray(box.upper)
+    axes = {}
+    for i, name in enumerate(box.names):
+        vals = np.clip(centre[i] + w[i] * (hi[i] - lo[i]) * np.linspace(-1.0, 1.0, points),
+                       lo[i], hi[i])
+        axes[name] = np.unique(np.append(vals, centre[i]))
+    cols = product_grid(axes)
+    X = np.stack([np.asarray(cols[k]) for k in box.names], axis=1)
+    run = lambda X: _evaluate_batch(evaluate, X)
+    objs, cons, oks = [], [], []
+    for s in range(0, X.shape[0], chunk):
+        part = X[s : s + chunk]
+        pad = chunk - part.shape[0] if X.shape[0] > chunk else 0
+        full = np.concatenate([part, np.repeat(part[-1:], pad, axis=0)]) if pad else part
+        ev = run(jnp.asarray(full))
+        n = part.shape[0]
+        objs.append(np.asarray(ev.objective)[:n])
+        cons.append(np.asarray(ev.constraints)[:n])
+        oks.append(np.asarray(ev.success)[:n])
+    obj, con, ok = np.concatenate(objs), np.concatenate(cons), np.concatenate(oks)
+    max_con = np.max(con, axis=1)
+    feas = ok & (max_con <= feasibility_tol) & np.isfinite(obj)
+    ic = int(np.argmin(np.sum((X - centre) ** 2, axis=1)))
+    masked = np.where(feas, obj, np.inf)
+    ib = int(np.argmin(masked))
+    confirmed = bool(feas[ic]) and bool(masked[ib] >= obj[ic] - 1e-9 * abs(obj[ic]))
+    return {"names": box.names, "x": X, "objective": obj, "feasible": feas,
+            "max_constraint": max_con, "best_x": X[ib], "best_objective": float(masked[ib]),
+            "centre_objective": float(obj[ic]), "centre_feasible": bool(feas[ic]),
+            "confirmed": confirmed}
