@@ -49,13 +49,13 @@ def test_override_beats_params_file(tmp_path, capsys):
 
 def test_simulate_json_and_files(tmp_path, capsys):
     rc, out, _ = _run(capsys, "tow", "simulate", "--l1", "30", "--F", "2", "--theta0", "0.1",
-                      "--alpha0", "0.3", "--t-end", "300", "--n-out", "4", "--json",
+                      "--alpha0", "0.3", "--t-end", "300", "--n-out", "3", "--json",
                       "--out", str(tmp_path))
     assert rc == 0
     d = json.loads(out)
-    assert d["t"] == [0.0, 100.0, 200.0, 300.0]
+    assert d["t"] == [0.0, 150.0, 300.0]
     for k in ("theta", "alpha", "phi", "tension"):
-        assert len(d[k]) == 4
+        assert len(d[k]) == 3
     assert d["theta"][0] == 0.1 and d["alpha"][0] == 0.3
     assert (tmp_path / "tow_paper.csv").exists() and (tmp_path / "tow_paper.png").exists()
 
