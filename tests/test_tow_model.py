@@ -234,3 +234,16 @@ def test_bad_parameters_raise_naming_the_field(field, value):
 def test_float64_preserved():
     lin = tj.tow.linearise(CASE1)
     assert lin.A.dtype == jnp.float64 and lin.B.dtype == jnp.float64
+
+
+def test_continuation_follows_the_stable_branch_down_to_zero():
+    p = TowParams(F=0.3)
+    ref = shared_json("validation/tow_table1.json")
+    start = tj.tow.equilibria(p.replace(l1=900.0))["equilibria"][2]
+    ls = jnp.array([900.0, 700.0, 500.0, 420.0, 380.0, 200.0])
+    qs, res = tj.tow.equilibrium_branch(p, ls, jnp.array([start["theta"], start["alpha"],
+                                                          start["phi"]]))
+    assert float(jnp.max(res)) < 1e-8
+    alpha = np.asarray(qs[:, 1])
+    assert np.all(np.diff(alpha[:4]) < 0)  # the pair closes as l1 falls towards l1*
+    assert ref["critical_length_F0p3"] < 420.0 and np.all(np.abs(alpha[4:]) < 1e-8)
