@@ -67,19 +67,81 @@ def law_from_design(x: Float[Array, " 4"], *, l0=1.0, l2=3000.0, l4=31000.0):
     return tt.KinematicLaw(l0=l0, v0=v0, w0=w0, v1=v1, w1=w1, l2=l2, l4=l4)
 
 
+def _ramp_integrals(s, eps):
+    """``H``, ``int H`` and ``int int H`` of the quintic smooth step ``H`` centred on
+    ``s = 0`` with width ``eps`` (``H = 0`` before, 1 after)."""
+    u = jnp.clip(s / eps + 0.5, 0.0, 1.0)
+    after = jnp.maximum(s - 0.5 * eps, 0.0)
+    h = u**3 * (10.0 + u * (-15.0 + 6.0 * u))
+    i1 = eps * u**4 * (2.5 + u * (-3.0 + u)) + after
+    i2 = (eps * eps * u**5 * (0.5 - 0.5 * u + u * u / 7.0)
+          + 0.5 * eps * after + 0.5 * after * after)
+    return h, i1, i2
+
+
+class SmoothKinematicLaw(tt.AbstractDeploymentLaw):
+    """Scenario 1 (a :class:`tether_jax.tether.KinematicLaw`) with each jump of ``l''``
+    (at ``t1``, ``t3``, ``t4``) spread over ``smoothing`` seconds by a C2 smooth step.
+
+    The smooth step is antisymmetric about the switch, so ``l'`` equals the paper law's
+    outside the windows and ``l`` differs from it by at most ``|w| smoothing^2/56``
+    (below 1 cm for the paper's law and 20 s). Why: with switches at design-dependent
+    times and diffrax's step locations carrying no derivative, a sharp switch hides its
+    timing derivative from autodiff; a smooth one does not (checked against central
+    differences in the tests). ``stage_times`` gives no jump times (nothing to land on).
+
+    Attributes:
+        law: the :class:`tether_jax.tether.KinematicLaw` being smoothed.
+        smoothing: window width [s] (must be shorter than every stage).
+    """
+
+    law: tt.KinematicLaw
+    smoothing: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=20.0)
+
+    def initial_length(self):
+        return self.law.l0
+
+    def initial_rate(self):
+        return self.law.v0
+
+    def initial_phase(self):
+        return self.law.initial_phase()
+
+    def switch_times(self) -> Float[Array, " 4"]:
+        """``t1 .. t4`` [s] of the underlying law."""
+        return self.law.stage_times(self.law.initial_phase())
+
+    def profile(self, t, phase):
+        k = self.law
+        t1, _, t3, t4 = (self.switch_times()[i] for i in range(4))
+        eps = self.smoothing
+        h1, a1, b1 = _ramp_integrals(t - t1, eps)
+        h3, a3, b3 = _ramp_integrals(t - t3, eps)
+        h4, a4, b4 = _ramp_integrals(t - t4, eps)
+        l = k.l0 + k.v0 * t + k.w0 * (0.5 * t * t - b1) + k.w1 * (b3 - b4)
+        ldot = k.v0 + k.w0 * (t - a1) + k.w1 * (a3 - a4)
+        lddot = k.w0 * (1.0 - h1) + k.w1 * (h3 - h4)
+        return l, ldot, lddot
+
+
 def default_deploy_box() -> Box:
-    """Bounds: v0 in [0.5, 3] m/s, v1/v0 in [0.2, 0.95], stage-1 fraction in [0.02, 0.98],
+    """Bounds: v0 in [0.5, 3] m/s, v1/v0 in [0.2, 0.95], stage-1 fraction in [0.05, 0.98],
     brake fraction in [0.005, 0.95]."""
-    return Box(DEPLOY_NAMES, [0.5, 0.2, 0.02, 0.005], [3.0, 0.95, 0.98, 0.95],
+    return Box(DEPLOY_NAMES, [0.5, 0.2, 0.05, 0.005], [3.0, 0.95, 0.98, 0.95],
                (False, False, False, True))
 
 
-def design_environment(orbit=None) -> "tt.TetherEnvironment":
-    """J2 gravity and the exponential atmosphere of the deploy CLI's defaults."""
+def design_environment(orbit=None, *, drag: bool = False) -> "tt.TetherEnvironment":
+    """J2 gravity; with ``drag`` also the exponential atmosphere of the deploy CLI's
+    defaults (7.248e-11 kg/m^3 at 250 km, H = 45.546 km).
+
+    The design runs without drag by default: the capsule's ballistic coefficient jumps
+    when the deployed length crosses 3000 m (its inflation), a switch at a
+    design-dependent time whose timing derivative autodiff through the solver does not
+    see. The report re-checks both laws with drag (``with_drag``)."""
     orbit = tt.OrbitParams() if orbit is None else orbit
-    return tt.default_environment(
-        orbit, gravity=envm.J2Gravity(),
-        atmosphere=envm.ExponentialAtmosphere(7.248e-11, 250e3, 45.546e3))
+    atm = envm.ExponentialAtmosphere(7.248e-11, 250e3, 45.546e3) if drag else None
+    return tt.default_environment(orbit, gravity=envm.J2Gravity(), atmosphere=atm)
 
 
 class DeployRun(eqx.Module):
@@ -102,6 +164,24 @@ class DeployRun(eqx.Module):
     success: Array
 
 
+def _with_time_derivative(model, res):
+    """The saved states with the derivative along the save times made explicit.
+
+    The post-deployment save times move with the design (they follow ``t4``); the
+    solver's saved states carry no derivative with respect to a save time, so add
+    ``(t - stop_gradient(t)) * dy/dt``: zero in value, the missing ``dy/dt`` in the
+    derivative."""
+    import jax
+
+    configs = tt.ChainConfig(res.first, res.satellite_mass, res.tension_control,
+                             jax.tree.map(lambda x: jnp.broadcast_to(x, res.ts.shape),
+                                          res.phase))
+    rate = jax.vmap(model.vector_field)(res.ts, res.states, configs)
+    dt = (res.ts - jax.lax.stop_gradient(res.ts))[:, None, None]
+    states = jax.tree.map(lambda y, f: y + dt * f, res.states, rate)
+    return eqx.tree_at(lambda r: r.states, res, states)
+
+
 class DeployDesignProblem(eqx.Module):
     """Objective and tension constraint of a scenario-1 deployment design.
 
@@ -118,6 +198,7 @@ class DeployDesignProblem(eqx.Module):
     min_tension: Float[Array, ""]
     softness: Float[Array, ""]
     window: Float[Array, ""]
+    smoothing: Float[Array, ""]
     n_deploy: int = eqx.field(static=True)
     n_post: int = eqx.field(static=True)
     n_max: int = eqx.field(static=True)
@@ -126,7 +207,8 @@ class DeployDesignProblem(eqx.Module):
 
     def __init__(self, *, environment=None, orbit=None, min_tension: float = 0.02,
                  softness: float | None = None, window: float = 5400.0, n_deploy: int = 200,
-                 n_post: int = 100, n_max: int = 2, rtol: float = 1e-8, atol: float = 1e-7):
+                 n_post: int = 100, n_max: int = 2, rtol: float = 1e-8, atol: float = 1e-7,
+                 smoothing: float = 20.0):
         if not min_tension > 0:
             raise ValueError(f"`min_tension` must be > 0, got {min_tension}.")
         if not window > 0:
@@ -139,20 +221,22 @@ class DeployDesignProblem(eqx.Module):
         self.min_tension = jnp.asarray(float(min_tension))
         self.softness = jnp.asarray(0.02 * min_tension if softness is None else float(softness))
         self.window = jnp.asarray(float(window))
+        self.smoothing = jnp.asarray(float(smoothing))
         self.n_deploy, self.n_post, self.n_max = n_deploy, n_post, n_max
         self.rtol, self.atol = rtol, atol
 
     def run(self, x: Float[Array, " 4"], n_max: int | None = None) -> DeployRun:
         """Deploy with the law of design ``x`` on an ``n_max``-point chain."""
         n_max = self.n_max if n_max is None else n_max
-        law = law_from_design(x)
+        law = SmoothKinematicLaw(law_from_design(x), self.smoothing)
         model, y0 = tt.paper_deployment("1", n_max=n_max, orbit=self.orbit,
                                         environment=self.environment, law=law)
-        t4 = law.stage_times(law.initial_phase())[3]
+        t4 = law.switch_times()[3] + 0.5 * self.smoothing
         during = jnp.linspace(0.0, 1.0, self.n_deploy) * t4
         after = t4 + jnp.linspace(0.0, 1.0, self.n_post + 1)[1:] * self.window
         ts = jnp.concatenate([during, after])
         res = tt.deploy(model, y0, ts, rtol=self.rtol, atol=self.atol, throw=False)
+        res = _with_time_derivative(model, res)
         diag = tt.chain_diagnostics(model, res)
         post = jnp.arange(ts.shape[0]) >= self.n_deploy - 1
         return DeployRun(ts, diag.phi, diag.d, diag.tension_min, post, t4, res.min_tension,
@@ -230,7 +314,7 @@ def deploy_report(
     ``x0`` is given. Extras: ``laws`` (v0, w0, v1, w1 and the stage times of the baseline
     and the optimum), ``two_body`` (:func:`deployment_summary` of both) and, when
     ``verify_n_max >= 3``, ``n_mass`` (the same on the ``verify_n_max``-point chain with
-    bead insertion).
+    bead insertion) and ``with_drag`` (two-body, the atmosphere on).
 
     Returns:
         a JSON-able dict (NumPy arrays) with the problem settings under ``"problem"``.
@@ -244,7 +328,9 @@ def deploy_report(
     rep = design_report(problem, box, x0, base, steps=steps, learning_rate=learning_rate,
                         grid_points=grid_points, grid_half_width=grid_half_width, check=check,
                         callback=callback)
-    rep["laws"], rep["two_body"], rep["n_mass"] = {}, {}, {}
+    rep["laws"], rep["two_body"], rep["n_mass"], rep["with_drag"] = {}, {}, {}, {}
+    drag_problem = DeployDesignProblem(min_tension=min_tension, window=window,
+                                       environment=design_environment(drag=True))
     for name in ("baseline", "optimum"):
         x = jnp.asarray(rep[name]["x"])
         law = law_from_design(x)
@@ -252,11 +338,13 @@ def deploy_report(
                                                                  "l2", "l4")}
         rep["laws"][name]["stage_times_s"] = np.asarray(law.stage_times(law.initial_phase()))
         rep["two_body"][name] = deployment_summary(_run(problem, x))
+        rep["with_drag"][name] = deployment_summary(_run(drag_problem, x))
         if verify_n_max >= 3:
             rep["n_mass"][name] = verify_deployment(problem, x, verify_n_max)
     rep["problem"] = {"objective": "time-mean of phi^2 over [t4, t4 + window] [rad^2]",
                       "window_s": window, "min_tension_N": min_tension,
                       "two_body_n_max": 2, "verify_n_max": verify_n_max,
-                      "environment": "J2 gravity, exponential atmosphere (7.248e-11 kg/m^3 "
-                                     "at 250 km, H = 45.546 km)", "rtol": problem.rtol}
+                      "environment": "J2 gravity, no drag (with_drag: exponential "
+                                     "atmosphere 7.248e-11 kg/m^3 at 250 km, H = 45.546 km)",
+                      "smoothing_s": float(problem.smoothing), "rtol": problem.rtol}
     return rep

@@ -1,0 +1,79 @@
+"""Gradient-based design of the scenario-1 deployment law, verified on the N-mass chain.
+
+Design (v0, v1/v0, stage-1 fraction, brake fraction), consistent with (23) by
+construction, minimising the time-mean of phi^2 over one orbit after deployment on the
+two-body model, subject to a tension >= T_min throughout; the paper's law is the
+baseline and the start. The optimum and the baseline are re-run on the N-mass model with
+bead insertion. Writes ``deploy.json``, ``summary.json`` and figures to ``--out``.
+
+    python experiments/design_deploy.py [--out out/design_deploy] [--steps 60]
+        [--n-max 10] [--grid-points 3]
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import equinox as eqx
+import jax.numpy as jnp
+import matplotlib.pyplot as plt
+
+import tether_jax  # noqa: F401  (float64)
+from tether_jax.design import DeployDesignProblem, deploy_report
+from tether_jax.design.plotting import plot_deploy_runs, plot_grid, plot_history
+
+
+def _jsonable(obj):
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray | np.generic):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="out/design_deploy")
+    ap.add_argument("--steps", type=int, default=60)
+    ap.add_argument("--n-max", type=int, default=10)
+    ap.add_argument("--grid-points", type=int, default=3)
+    ap.add_argument("--min-tension", type=float, default=0.02)
+    ap.add_argument("--window", type=float, default=5400.0)
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = deploy_report(steps=args.steps, min_tension=args.min_tension, window=args.window,
+                        grid_points=args.grid_points, verify_n_max=args.n_max)
+    (out / "deploy.json").write_text(json.dumps(_jsonable(rep), indent=1))
+    for name, fig in (("history.png", plot_history(rep, "deployment design")[0]),
+                      ("grid.png", plot_grid(rep, "deployment design")[0])):
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+    prob = DeployDesignProblem(min_tension=args.min_tension, window=args.window)
+    run = eqx.filter_jit(lambda p, x, n: p.run(x, n))
+    runs = {}
+    for name in ("baseline", "optimum"):
+        for n in (2, args.n_max):
+            runs[f"{name}, N = {n}"] = run(prob, jnp.asarray(rep[name]["x"]), n)
+    fig, _ = plot_deploy_runs(runs, args.min_tension, "scenario-1 law design")
+    fig.savefig(out / "deployment.png", dpi=110)
+    summary = {k: rep[k] for k in ("baseline", "optimum", "improvement", "laws", "two_body",
+                                   "n_mass")}
+    summary["gradient_check_rel_error"] = rep["gradient_check"]["max_rel_error"]
+    summary["grid"] = {k: rep["grid"][k] for k in ("confirmed", "best_objective",
+                                                   "centre_objective")}
+    (out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=1))
+    print(json.dumps(_jsonable(summary), indent=1))
+
+
+if __name__ == "__main__":
+    main()
