@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 import tether_jax  # noqa: F401
@@ -53,7 +54,6 @@ def test_missing_params_file(capsys):
     (["deploy", "--n-max", "1"], "--n-max"),
     (["deploy", "--n-max", "40", "--n-out", "1"], "--n-out"),
     (["deployed", "--n", "1"], "--n"),
-    (["deploy", "--atmosphere", "gost"], "gost"),
     (["deploy", "--gravity", "egm96", "--mu", "4e14"], "egm96"),
     (["deploy", "--scenario", "family", "--n-max", "80"], "n_max"),
 ])
@@ -63,7 +63,10 @@ def test_bad_flags_exit_2(argv, word, capsys):
 
 
 @pytest.mark.parametrize("argv", [["deploy", "--scenario", "3"], ["deploy", "--t-end", "-5"],
-                                  ["deployed", "--orbits", "nan"], ["deploy", "--rho0", "x"]])
+                                  ["deployed", "--orbits", "nan"], ["deploy", "--rho0", "x"],
+                                  ["deploy", "--atmosphere", "gost", "--kp", "9.5"],
+                                  ["deployed", "--atmosphere", "gost", "--f81", "0"],
+                                  ["deploy", "--atmosphere", "gost", "--f107", "-1"]])
 def test_argparse_errors_exit_2(argv, capsys):
     with pytest.raises(SystemExit) as e:
         main(argv)
@@ -81,27 +84,55 @@ KEYS = ("t", "length", "length_rate", "x", "y", "z", "phi", "d", "density_ratio"
         "insertion_times", "slack", "max_length_error")
 
 
-def test_deployed_json_and_out(tmp_path, capsys):
+@pytest.mark.parametrize("obj, word", [({"perigee_height": 140e3}, "120 km"),
+                                       ({"apogee_height": 1600e3}, "1500 km")])
+def test_gost_height_range_exit_2(obj, word, tmp_path, capsys):
+    code, _, err = _run(["deployed", "--atmosphere", "gost", "--params",
+                         _params(tmp_path, obj)], capsys)
+    assert code == 2 and word in err and err.count("\n") == 1
+
+
+def test_deployed_json_and_out_gost(tmp_path, capsys):
+    from tether_jax.environment import GOSTAtmosphere, eci_to_ecef
+    from tether_jax.tether import paper_deployed
+
     code, out, _ = _run(["deployed", "--n", "4", "--t-end", "60", "--n-out", "4", "--json",
-                         "--gravity", "point", "--atmosphere", "none",
-                         "--out", str(tmp_path / "o")], capsys)
+                         "--gravity", "point", "--atmosphere", "gost", "--f107", "210",
+                         "--f81", "180", "--kp", "4", "--out", str(tmp_path / "o")], capsys)
     assert code == 0
     d = json.loads(out)
     assert all(k in d for k in KEYS)
     assert len(d["t"]) == 4 and d["t"][-1] == 60.0
     assert d["slack"] is False and d["tension_satellite"][0] > d["tension_capsule"][0] > 0
     assert abs(d["length"][0] - 31000.0) < 1e-6
+    # the capsule's density at t = 0 is GOST's with the given flux and Kp (not the defaults)
+    model, y0 = paper_deployed(4)
+    tj = model.environment.epoch_j2000
+    r = eci_to_ecef(y0.position[-1], tj)
+    rho = float(GOSTAtmosphere(f107=210.0, f81=180.0, kp=4.0).density(r, tj))
+    assert d["density"][0] == pytest.approx(rho, rel=1e-12)
+    rho_default = float(GOSTAtmosphere(f107=150.0, f81=150.0, kp=8 / 3).density(r, tj))
+    assert abs(rho / rho_default - 1.0) > 0.1
     assert (tmp_path / "o" / "diagnostics.png").stat().st_size > 1000
     assert (tmp_path / "o" / "result.json").exists()
 
 
-def test_deploy_json_scenario1_two_body(tmp_path, capsys):
-    p = _params(tmp_path, {"l2": 500.0, "c_capsule_switch_length": 500.0})
-    code, out, _ = _run(["deploy", "--scenario", "1", "--t-end", "450", "--n-out", "4",
-                         "--json", "--params", p], capsys)
+def test_deploy_json_scenario2_tension_stage(capsys):
+    # Sec. 3, scenario 2 on the two-mass model (point gravity, no air), stage 1 and after
+    code, out, _ = _run(["deploy", "--scenario", "2", "--gravity", "point", "--atmosphere",
+                         "none", "--t-end", "2500", "--n-out", "251", "--json"], capsys)
     assert code == 0
     d = json.loads(out)
-    assert all(k in d for k in KEYS)
-    assert d["stage_times"][0] == pytest.approx(384.615384615, rel=1e-9)
-    assert d["length"][0] == pytest.approx(1.0, abs=1e-6)
-    assert d["max_length_error"] < 1e-3 and d["insertion_times"] == []
+    assert all(k in d for k in KEYS) and d["insertion_times"] == []
+    t = np.asarray(d["t"])
+    t1 = d["stage_times"][0]
+    # stage 1 ends when l' returns to v1 = 1 m/s; the paper: > 4x scenario 1's 384.6 s
+    assert 4 * 384.6 < t1 < 2500.0, t1
+    stage1 = t < t1
+    np.testing.assert_allclose(np.asarray(d["tension_satellite"])[stage1], 0.025, rtol=1e-9)
+    vmin = float(np.min(np.asarray(d["length_rate"])[stage1]))
+    assert 0.1 < vmin < 0.4, vmin  # paper: the rate first drops well below v1
+    after = t > t1 + 1.0
+    np.testing.assert_allclose(np.asarray(d["length_rate"])[after], 1.0, atol=1e-6)
+    # the law restarts from the event-located (t1, l1): measured 4.3e-6 m
+    assert d["max_length_error"] < 2e-5 and d["slack"] is False

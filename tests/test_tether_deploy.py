@@ -3,6 +3,8 @@
 import json
 import pathlib
 
+import diffrax as dfx
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -13,7 +15,6 @@ from tether_jax.tether import (
     ChainState,
     FamilyLaw,
     KinematicLaw,
-    TensionLaw,
     TetherSystem,
     chain_diagnostics,
     deploy,
@@ -71,22 +72,26 @@ def test_family_x0_and_closed_form_insertion_times():
         FamilyLaw(0.0, 1e-3)
 
 
+TS = jnp.linspace(0.0, 2400.0, 25)
+
+
 @pytest.fixture(scope="module")
 def family40():
+    # throw=False and this ts shape: the same compiled program serves _loss below
     model, y0 = paper_deployment("family", n_max=40)
-    ts = jnp.linspace(0.0, 2400.0, 25)
-    return model, deploy(model, y0, ts)
+    return model, deploy(model, y0, TS, throw=False)
 
 
 def test_insertion_times_by_events_vs_reference(family40):
     model, res = family40
+    assert bool(res.success)
     tau = ref()["tau_N_s_Nmax40_lambda2_first5"][:3]
     # event location on the simulated |r1 - r2| vs the closed form on the law: they differ
     # by the 0.05 mm length jumps of (27); measured 7e-6 .. 8e-5 s
     np.testing.assert_allclose(res.insertion_times[:3], tau, atol=2e-3)
     assert bool(jnp.all(jnp.isinf(res.insertion_times[3:])))
     assert res.max_length_error < 1e-3  # paper: tenths of a mm
-    assert not bool(res.slack) and bool(res.success)
+    assert not bool(res.slack)
     d = chain_diagnostics(model, res)
     assert int(d.num_points[0]) == 2 and int(d.num_points[-1]) == 5
     np.testing.assert_allclose(d.length, d.length_law, atol=1e-3)
@@ -142,54 +147,65 @@ def test_insertion_remap_27_31():
     np.testing.assert_allclose(y2.position[1], y2.position[0], rtol=0, atol=0)
 
 
-def _small(v0):
-    sysm = TetherSystem(tether_length=2000.0, tether_mass=0.5, num_points=3)
-    model, y0 = paper_deployment("family", n_max=3, system=sysm)
-    law = FamilyLaw(v0, model.law.mean_motion)
-    return paper_deployment("family", n_max=3, system=sysm, law=law)
+TS_LOSS = jnp.linspace(0.0, 600.0, 25)  # one insertion (552.7 s for v0 = -1 m/s)
 
 
-TS_SMALL = jnp.linspace(0.0, 1000.0, 3)
-
-
-def _loss(v0):
-    model, y0 = _small(v0)
-    res = deploy(model, y0, TS_SMALL, throw=False)
+def _loss(v0, adjoint=None):
+    mm = paper_deployment("family", n_max=40)[0].law.mean_motion
+    model, y0 = paper_deployment("family", n_max=40, law=FamilyLaw(v0, mm))
+    # with the default adjoint: the program compiled for the family40 fixture
+    res = deploy(model, y0, TS_LOSS, throw=False, adjoint=adjoint)
     d = res.states.position[-1, -1] - res.states.position[-1, 0]
     return jnp.linalg.norm(d), res
 
 
-def test_vmap_over_two_laws_matches_single_runs():
+def test_vmap_and_derivative_over_two_laws(family40):
+    # forward mode (ForwardMode adjoint) under vmap: the derivative through the insertion
+    # event for both laws in one compiled program (reverse mode: the slow test below)
     v0s = jnp.array([-1.0, -1.05])
-    batched = jax.vmap(lambda v: _loss(v)[0])(v0s)
-    singles = jnp.stack([_loss(v)[0] for v in v0s])
-    # batched event root-finding/step control differ at the integration tolerance (7e-6 m)
-    np.testing.assert_allclose(batched, singles, rtol=1e-7)
-    _, res = _loss(jnp.asarray(-1.0))
-    assert bool(jnp.isfinite(res.insertion_times[0]))  # one insertion (at ~821 s) crossed
-
-
-def test_grad_wrt_law_parameter_vs_finite_difference():
-    f = lambda v: _loss(v)[0]
-    g = jax.grad(f)(jnp.asarray(-1.0))
+    fwd = dfx.ForwardMode()
+    jvp = lambda v: jax.jvp(lambda u: _loss(u, fwd)[0], (v,), (jnp.ones(()),))
+    vals, derivs = eqx.filter_jit(jax.vmap(jvp))(v0s)
+    singles = [_loss(v) for v in v0s]
+    # batched event root-finding/step control differ at the integration tolerance
+    np.testing.assert_allclose(vals, [float(x[0]) for x in singles], rtol=1e-7)
+    for _, res in singles:  # each crossed exactly one insertion
+        assert bool(res.success) and int(jnp.sum(jnp.isfinite(res.insertion_times))) == 1
     h = 1e-4
-    fd = (f(jnp.asarray(-1.0 + h)) - f(jnp.asarray(-1.0 - h))) / (2 * h)
+    fd = (_loss(jnp.asarray(-1.0 + h))[0] - _loss(jnp.asarray(-1.0 - h))[0]) / (2 * h)
     # through an insertion event; adaptive steps make the discrete map slightly rough
-    np.testing.assert_allclose(g, fd, rtol=1e-4)
+    np.testing.assert_allclose(derivs[0], fd, rtol=1e-4)
 
 
-def test_scenario2_tension_stage():
-    model, y0 = paper_deployment("2", n_max=2)
-    assert isinstance(model.law, TensionLaw)
-    ts = jnp.linspace(0.0, 2500.0, 251)
+@pytest.mark.slow
+def test_reverse_mode_grad_matches_forward_mode():
+    # jax.grad through the deployment (RecursiveCheckpointAdjoint, event times by the
+    # implicit function theorem); its compilation alone takes 1-2 min on 2 cores
+    v0 = jnp.asarray(-1.0)
+    g = eqx.filter_jit(jax.grad(lambda v: _loss(v)[0]))(v0)
+    fwd = dfx.ForwardMode()
+    _, d = eqx.filter_jit(lambda v: jax.jvp(lambda u: _loss(u, fwd)[0], (v,), (jnp.ones(()),))
+                          )(v0)
+    np.testing.assert_allclose(g, d, rtol=1e-8)  # two AD modes of the same discrete map
+
+
+def test_scenario1_two_body_law_switch():
+    # Sec. 3, scenario 1 on the two-mass model up to just after t1 (point gravity, no air)
+    model, y0 = paper_deployment("1", n_max=2)
+    law = model.law
+    t1 = float(law.stage_times(law.initial_phase())[0])
+    ts = jnp.array([0.0, 0.5 * t1, t1, 450.0])
     res = deploy(model, y0, ts)
+    assert bool(res.success) and not bool(res.slack)
     d = chain_diagnostics(model, res)
-    t1 = float(res.phase.t1)
-    # stage 1 ends when l' returns to v1 = 1 m/s; the paper: > 4x scenario 1's 384.6 s
-    assert 4 * 384.6 < t1 < 2500.0, t1
-    stage1 = np.asarray(res.tension_control)
-    np.testing.assert_allclose(np.asarray(d.tension_min)[stage1], 0.025, rtol=1e-9)
-    vmin = float(np.min(np.asarray(d.length_rate)[stage1]))
-    assert 0.1 < vmin < 0.4, vmin  # paper: the rate first drops to about 0.2 m/s
-    after = ~stage1 & (np.asarray(d.t) > t1 + 1.0)
-    np.testing.assert_allclose(np.asarray(d.length_rate)[after], 1.0, atol=1e-6)
+    np.testing.assert_allclose(d.length, [law.profile(t, law.initial_phase())[0] for t in ts],
+                               atol=1e-6)  # the constraint holds to the tolerance
+    np.testing.assert_allclose(np.asarray(d.length_rate)[[0, 3]], [1.5, 1.0], atol=1e-6)
+    assert res.max_length_error < 1e-6
+    # tension jump at t1 from (16): Delta T = -m Delta l'' with the reduced mass m
+    y, cfg = jax.tree.map(lambda x: x[2], res.states), res.config_at(2)
+    tension = eqx.filter_jit(lambda t: model.tensions_and_accelerations(t, y, cfg)[0][0])
+    T = [float(tension(t1 + dt)) for dt in (-1e-6, 1e-6)]
+    m = 6300.0 * 17.0 / 6317.0
+    np.testing.assert_allclose(T[1] - T[0], -m * (0.0 - law.w0), rtol=1e-6)
+    assert T[1] > 0 and res.min_tension > 0

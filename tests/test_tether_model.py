@@ -31,6 +31,10 @@ REF = pathlib.Path(__file__).resolve().parents[2] / "shared" / "validation" / "d
 MU = 3.986004418e14
 
 
+# one compiled tension solve per chain size (op-by-op evaluation of its scans is slow)
+_tensions = eqx.filter_jit(lambda model, t, y, cfg: model.tensions_and_accelerations(t, y, cfg))
+
+
 def ref():
     if not REF.exists():
         pytest.skip("shared validation data absent")
@@ -61,7 +65,7 @@ def test_tensions_enforce_constraint_accelerations():
     # second derivative of |r_{i+1} - r_i|^2 must vanish for the solved tensions
     model, y = _perturbed_chain()
     cfg = model.initial_config()
-    T, acc = model.tensions_and_accelerations(0.0, y, cfg)
+    T, acc = _tensions(model, 0.0, y, cfg)
     dr = y.position[1:] - y.position[:-1]
     dv = y.velocity[1:] - y.velocity[:-1]
     da = acc[1:] - acc[:-1]
@@ -73,10 +77,10 @@ def test_tensions_enforce_constraint_accelerations():
 
 def test_tension_solve_vs_dense_lagrange_multipliers():
     # independent: T = (J M^-1 J^T)^-1 (J M^-1 F + |dv|^2/l) with the dense constraint Jacobian
-    model, y = _perturbed_chain(6, seed=3)
+    model, y = _perturbed_chain(8, seed=3)  # same size as above: no new compilation
     cfg = model.initial_config()
-    T, _ = model.tensions_and_accelerations(0.0, y, cfg)
-    n = 6
+    T, _ = _tensions(model, 0.0, y, cfg)
+    n = 8
     m = np.asarray(model.masses(cfg))
     a_ext = np.asarray(model.environment.accelerations(0.0, y.position, y.velocity,
                                                         model.ballistic(0.0, y, cfg)))
@@ -97,7 +101,7 @@ def test_n40_radial_tension_vs_reference():
     r = ref()["N40_radial_ic_tension_t0_N"]
     env = default_environment(gravity=J2Gravity())
     model, y = paper_deployed(40, environment=env)
-    T, _ = model.tensions_and_accelerations(0.0, y, model.initial_config())
+    T, _ = _tensions(model, 0.0, y, model.initial_config())
     # measured: 2.50778 vs 2.50750 and 2.13314 vs 2.13310 (docs/deployment.md)
     np.testing.assert_allclose(T[0], r["satellite_end"], rtol=2e-4)
     np.testing.assert_allclose(T[-1], r["capsule_end"], rtol=5e-5)
@@ -114,10 +118,9 @@ def test_chain_n2_equals_two_body_model():
     y = ChainState(y0.position.at[1].add(jnp.array([3.0, -2.0, 1.0])), y0.velocity)
     two = TwoBodyTether(6300.0, 17.0, 0.0016, 0.023, model.environment, model.law)
     cfg = model.initial_config()
-    f_chain = model.vector_field(10.0, y, cfg)
+    T, acc = _tensions(model, 10.0, y, cfg)
     f_two = two.vector_field(10.0, y, cfg.phase)
-    np.testing.assert_allclose(f_chain.velocity, f_two.velocity, rtol=1e-12, atol=1e-15)
-    T, _ = model.tensions_and_accelerations(10.0, y, cfg)
+    np.testing.assert_allclose(acc, f_two.velocity, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(T[0], two.tether_tension(10.0, y, cfg.phase), rtol=1e-12)
 
 
@@ -137,7 +140,8 @@ def test_stationary_solution_13_reproduced():
     ts = jnp.linspace(0.0, 2 * math.pi / w, 9)
     res = simulate_chain(model, y0, ts)
     cfg = model.initial_config()
-    T = jax.vmap(lambda y: model.tensions_and_accelerations(0.0, y, cfg)[0][0])(res.states)
+    T = eqx.filter_jit(jax.vmap(lambda y: model.tensions_and_accelerations(0.0, y, cfg)[0][0])
+                       )(res.states)
     # exact relative equilibrium: T stays at (7) to integration accuracy
     np.testing.assert_allclose(T, T_exact, rtol=1e-7)
     m = 6300.0 * 17.0 / 6317.0
@@ -191,17 +195,18 @@ def test_constraint_drift_bounded_and_stabilised(fixed_n10):
 
 
 def test_vector_field_jit_vmap_and_no_recompile():
-    model, y = paper_deployed(6)
+    model, y = _perturbed_chain()  # N = 8 as above: the tension solve is already compiled
     cfg = model.initial_config()
     f = lambda m, y: m.vector_field(0.0, y, cfg)
-    out = eqx.filter_jit(f)(model, y)
-    assert eqx.tree_equal(out, f(model, y), rtol=1e-12, atol=1e-12)
-    ys = jax.tree.map(lambda x: jnp.stack([x, x * (1 + 1e-7)]), y)
-    out2 = jax.vmap(f, in_axes=(None, 0))(model, ys)
-    np.testing.assert_allclose(out2.velocity[0], out.velocity, rtol=1e-12)
     run = eqx.filter_jit(eqx.debug.assert_max_traces(f, max_traces=1))
-    run(model, y)
-    run(eqx.tree_at(lambda m: m.system.capsule_mass, model, jnp.asarray(20.0)), y)
+    out = run(model, y)
+    run(eqx.tree_at(lambda m: m.system.capsule_mass, model, jnp.asarray(20.0)), y)  # no retrace
+    # the vector field is the tension solve's accelerations (compiled separately)
+    np.testing.assert_allclose(out.velocity, _tensions(model, 0.0, y, cfg)[1], rtol=1e-12)
+    ys = jax.tree.map(lambda x: jnp.stack([x, x * (1 + 1e-7)]), y)
+    out2 = eqx.filter_jit(jax.vmap(f, in_axes=(None, 0)))(model, ys)
+    np.testing.assert_allclose(out2.velocity[0], out.velocity, rtol=1e-12)
+    assert not np.allclose(out2.velocity[1], out.velocity, rtol=1e-12, atol=0)
     assert out.velocity.dtype == jnp.float64
 
 
@@ -212,3 +217,10 @@ def test_system_validation_names_parameter():
         TetherSystem(num_points=1)
     with pytest.raises(ValueError, match="tether_mass"):
         TetherSystem(tether_mass=7000.0, num_points=5)
+
+
+def test_integrate_t0_needs_saveat():
+    from tether_jax.solve import integrate
+
+    with pytest.raises(ValueError, match="saveat"):
+        integrate(lambda t, y, a: -y, jnp.ones(2), jnp.linspace(0.0, 1.0, 3), t0=0.5)

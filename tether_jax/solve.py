@@ -22,20 +22,23 @@ class ODESolution(eqx.Module):
     """Raw output of :func:`integrate`.
 
     Attributes:
-        ts: save times [s], shape ``(times,)``.
+        ts: save times [s], shape ``(times,)`` (with a custom ``saveat``: its structure).
         ys: state pytree, every leaf with a leading ``times`` axis.
         num_steps: accepted + rejected steps taken.
         num_accepted_steps: accepted steps.
         num_rejected_steps: rejected steps.
         success: ``True`` when the solve reached ``t1`` without error.
+        event_mask: with an ``event``, diffrax's mask of which condition fired (the
+            structure of the event's conditions); ``None`` without one.
     """
 
-    ts: Float[Array, " times"]
+    ts: Float[Array, " times"] | PyTree
     ys: PyTree
     num_steps: Int[Array, ""]
     num_accepted_steps: Int[Array, ""]
     num_rejected_steps: Int[Array, ""]
     success: Bool[Array, ""]
+    event_mask: PyTree = None
 
 
 def integrate(
@@ -53,6 +56,9 @@ def integrate(
     progress: bool = False,
     adjoint: dfx.AbstractAdjoint | None = None,
     event: dfx.Event | None = None,
+    saveat: dfx.SaveAt | None = None,
+    jump_ts: Float[Array, " jumps"] | None = None,
+    t0: Float[Array, ""] | None = None,
 ) -> ODESolution:
     """Integrate ``dy/dt = vector_field(t, y, args)`` from ``ts[0]`` to ``ts[-1]``.
 
@@ -71,6 +77,14 @@ def integrate(
         progress: show diffrax's text progress meter.
         adjoint: diffrax adjoint; default ``RecursiveCheckpointAdjoint``.
         event: optional diffrax event that terminates the solve.
+        saveat: a ``diffrax.SaveAt`` that replaces the default ``SaveAt(ts=ts)`` (e.g.
+            the final state, or per-step values through ``SubSaveAt(steps=True, fn=...)``);
+            ``ts`` then only gives the end time ``ts[-1]`` (and the start, unless ``t0``),
+            and :attr:`ODESolution.ts` / ``.ys`` have ``saveat``'s structure.
+        jump_ts: times [s] of known discontinuities of the vector field (steps end on
+            them; the PID controller's ``jump_ts``).
+        t0: start time [s] instead of ``ts[0]`` (e.g. a traced restart time after an
+            event); requires ``saveat``, since the ``ts`` grid would not start at ``t0``.
 
     Returns:
         :class:`ODESolution`.
@@ -81,17 +95,20 @@ def integrate(
     ts = jnp.asarray(ts, dtype=float)
     if ts.ndim != 1 or ts.shape[0] < 2:
         raise ValueError(f"`ts` must be 1-D with at least 2 times, got shape {ts.shape}.")
+    if t0 is not None and saveat is None:
+        raise ValueError("`t0` requires `saveat` (the `ts` grid must start at the initial "
+                         "time).")
     meter = dfx.TextProgressMeter() if progress else dfx.NoProgressMeter()
     sol = dfx.diffeqsolve(
         dfx.ODETerm(vector_field),
         SOLVERS[solver](),
-        ts[0],
+        ts[0] if t0 is None else t0,
         ts[-1],
         dt0,
         y0,
         args=args,
-        saveat=dfx.SaveAt(ts=ts),
-        stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
+        saveat=dfx.SaveAt(ts=ts) if saveat is None else saveat,
+        stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol, jump_ts=jump_ts),
         max_steps=max_steps,
         throw=throw,
         progress_meter=meter,
@@ -106,4 +123,5 @@ def integrate(
         num_accepted_steps=stats["num_accepted_steps"],
         num_rejected_steps=stats["num_rejected_steps"],
         success=dfx.is_successful(sol.result),
+        event_mask=sol.event_mask,
     )

@@ -38,11 +38,12 @@ def _env_flags(p: argparse.ArgumentParser) -> None:
                    help="exponential: reference height above WGS-84 [m] (default 250e3)")
     p.add_argument("--scale-height", type=finite_float("--scale-height", 0.0, lo_open=True),
                    default=45.546e3, help="exponential: scale height [m] (default 45546)")
-    p.add_argument("--f107", type=finite_float("--f107", 0.0), default=150.0,
-                   help="GOST: daily F10.7")
-    p.add_argument("--f81", type=finite_float("--f81", 0.0), default=150.0,
-                   help="GOST: 81-day F10.7")
-    p.add_argument("--kp", type=finite_float("--kp", 0.0, 9.0), default=2.7, help="GOST: Kp")
+    p.add_argument("--f107", type=finite_float("--f107", 0.0, lo_open=True), default=150.0,
+                   help="GOST: daily F10.7 [sfu] (default 150, as the paper)")
+    p.add_argument("--f81", type=finite_float("--f81", 0.0, lo_open=True), default=150.0,
+                   help="GOST: 81-day mean F10.7 [sfu] (default 150, as the paper)")
+    p.add_argument("--kp", type=finite_float("--kp", 0.0, 9.0), default=8.0 / 3.0,
+                   help="GOST: daily Kp in [0, 9] (default 8/3, i.e. the paper's Ap = 12)")
     p.add_argument("--params", default=None, metavar="FILE.json",
                    help="JSON object of parameter overrides: " + ", ".join(PARAM_KEYS))
     p.add_argument("--n-out", type=int, default=201, help="number of output times (>= 2)")
@@ -128,11 +129,17 @@ def _build(args, n_points):
     elif args.atmosphere == "exponential":
         atmosphere = envm.ExponentialAtmosphere(args.rho0, args.h0, args.scale_height)
     else:
-        gost = getattr(envm, "GostAtmosphere", None)
-        if gost is None:
-            raise CliError("--atmosphere gost: the GOST model is not available in "
-                           "tether_jax.environment yet; use exponential")
-        atmosphere = gost(f107=args.f107, f81=args.f81, kp=args.kp)
+        atmosphere = envm.GOSTAtmosphere(f107=args.f107, f81=args.f81, kp=args.kp)
+    if args.atmosphere == "gost":
+        # the model's range is 120-1500 km; it clamps outside, the CLI refuses instead
+        lowest = float(orbit.perigee_height) - float(params.get("tether_length", 31000.0))
+        if lowest < envm.GOST_MIN_HEIGHT:
+            raise CliError(f"--atmosphere gost: perigee_height - tether_length = "
+                           f"{lowest / 1e3:g} km is below the model's 120 km")
+        if float(orbit.apogee_height) > envm.GOST_MAX_HEIGHT:
+            raise CliError(f"--atmosphere gost: apogee_height = "
+                           f"{float(orbit.apogee_height) / 1e3:g} km is above the model's "
+                           f"1500 km")
     environment = tj.default_environment(orbit, gravity=gravity, atmosphere=atmosphere)
     if n_points < 2:
         raise CliError(f"N-max must be >= 2, got {n_points}")
@@ -177,7 +184,7 @@ def _finish(args, out, title):
                                                    "tension_max", "tension_satellite",
                                                    "tension_capsule", "length",
                                                    "length_rate")}
-        diag = Diagnostics(density=fields["density_ratio"], length_law=fields["length"],
+        diag = Diagnostics(density=np.asarray(out["density"]), length_law=fields["length"],
                            num_points=np.asarray(out["num_points"]), **fields)
         fig, _ = plot_diagnostics(diag, title)
         fig.savefig(os.path.join(args.out, "diagnostics.png"), dpi=110)
@@ -264,7 +271,8 @@ def run_deployed(args) -> int:
 def _collect(res, diag, extra):
     import numpy as np
 
-    keys = ("t", "length", "length_rate", "x", "y", "z", "phi", "d", "density_ratio",
+    keys = ("t", "length", "length_rate", "x", "y", "z", "phi", "d", "density",
+            "density_ratio",
             "tension_min", "tension_max", "tension_satellite", "tension_capsule")
     out = {k: np.asarray(getattr(diag, "t" if k == "t" else k)) for k in keys}
     ins = np.asarray(res.insertion_times)

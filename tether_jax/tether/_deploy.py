@@ -245,7 +245,6 @@ def deploy(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
     event = dfx.Event([ins_cond, stage_cond], root_finder=optx.Newton(rtol=1e-12, atol=1e-9),
                       direction=[True, True])
     step_fn = _step_diagnostics(model)
-    term = dfx.ODETerm(model.vector_field)
     adj = adjoint if adjoint is not None else dfx.RecursiveCheckpointAdjoint()
 
     def piece(carry, _):
@@ -256,10 +255,9 @@ def deploy(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
         saveat = dfx.SaveAt(subs=[dfx.SubSaveAt(ts=jnp.clip(ts, t0, t_end)),
                                   dfx.SubSaveAt(t1=True),
                                   dfx.SubSaveAt(t0=True, steps=True, fn=step_fn)])
-        ctrl = dfx.PIDController(rtol=rtol, atol=atol, jump_ts=jumps)
-        sol = dfx.diffeqsolve(term, SOLVERS[solver](), t0, t_end, None, y, args=config,
-                              saveat=saveat, stepsize_controller=ctrl, event=event,
-                              max_steps=max_steps, throw=False, adjoint=adj)
+        sol = integrate(model.vector_field, y, ts, config, rtol=rtol, atol=atol,
+                        solver=solver, max_steps=max_steps, throw=False, adjoint=adj,
+                        event=event, saveat=saveat, jump_ts=jumps, t0=t0)
         ys_grid, y_fin, (tm_steps, le_steps) = sol.ys
         t_stop = sol.ts[1][0]
         y_stop = jax.tree.map(lambda x: x[0], y_fin)
@@ -285,9 +283,8 @@ def deploy(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
                                 LawPhase(t_stop, l_now))
         y_next = _select(hit_ins, y_ins, y_stop)
         cfg_next = _select(hit_ins, cfg_ins, _select(hit_stage, cfg_stage, config))
-        nsteps = nsteps + sol.stats["num_steps"]
-        ok = ok & ((sol.result == dfx.RESULTS.successful)
-                   | (sol.result == dfx.RESULTS.event_occurred))
+        nsteps = nsteps + sol.num_steps
+        ok = ok & (sol.success | any_event)  # an event ends a piece successfully
         return (t_stop, y_next, cfg_next, new_out, ins_times, tmin, lerr, nsteps, ok), None
 
     config0 = model.initial_config()

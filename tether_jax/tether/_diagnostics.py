@@ -99,6 +99,12 @@ def chain_diagnostics(model: BeadChain, result: ChainResult, *, frame: str = "in
     """
     if frame not in ("inertial", "greenwich"):
         raise ValueError(f"`frame` must be 'inertial' or 'greenwich', got {frame!r}.")
+    return _diagnostics(model, result, frame)
+
+
+@eqx.filter_jit
+def _diagnostics(model: BeadChain, result: ChainResult, frame: str) -> Diagnostics:
+    # one compiled program (op-by-op evaluation of the vmapped tension solve is ~10x slower)
     configs = ChainConfig(result.first, result.satellite_mass, result.tension_control,
                           jax.tree.map(lambda x: jnp.broadcast_to(x, result.ts.shape),
                                        result.phase))
