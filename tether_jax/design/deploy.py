@@ -164,24 +164,6 @@ class DeployRun(eqx.Module):
     success: Array
 
 
-def _with_time_derivative(model, res):
-    """The saved states with the derivative along the save times made explicit.
-
-    The post-deployment save times move with the design (they follow ``t4``); the
-    solver's saved states carry no derivative with respect to a save time, so add
-    ``(t - stop_gradient(t)) * dy/dt``: zero in value, the missing ``dy/dt`` in the
-    derivative."""
-    import jax
-
-    configs = tt.ChainConfig(res.first, res.satellite_mass, res.tension_control,
-                             jax.tree.map(lambda x: jnp.broadcast_to(x, res.ts.shape),
-                                          res.phase))
-    rate = jax.vmap(model.vector_field)(res.ts, res.states, configs)
-    dt = (res.ts - jax.lax.stop_gradient(res.ts))[:, None, None]
-    states = jax.tree.map(lambda y, f: y + dt * f, res.states, rate)
-    return eqx.tree_at(lambda r: r.states, res, states)
-
-
 class DeployDesignProblem(eqx.Module):
     """Objective and tension constraint of a scenario-1 deployment design.
 
@@ -236,7 +218,6 @@ class DeployDesignProblem(eqx.Module):
         after = t4 + jnp.linspace(0.0, 1.0, self.n_post + 1)[1:] * self.window
         ts = jnp.concatenate([during, after])
         res = tt.deploy(model, y0, ts, rtol=self.rtol, atol=self.atol, throw=False)
-        res = _with_time_derivative(model, res)
         diag = tt.chain_diagnostics(model, res)
         post = jnp.arange(ts.shape[0]) >= self.n_deploy - 1
         return DeployRun(ts, diag.phi, diag.d, diag.tension_min, post, t4, res.min_tension,
