@@ -46,9 +46,23 @@ from tether_jax.tether.plotting import plot_diagnostics
 jax.config.update("jax_enable_x64", True)
 
 RTOL, ATOL = 1e-10, 1e-9
-FIELDS = ("t", "x", "y", "z", "phi", "d", "density_ratio", "tension_min", "tension_max",
-          "tension_satellite", "tension_capsule", "length", "length_law", "length_rate",
-          "num_points")
+FIELDS = (
+    "t",
+    "x",
+    "y",
+    "z",
+    "phi",
+    "d",
+    "density_ratio",
+    "tension_min",
+    "tension_max",
+    "tension_satellite",
+    "tension_capsule",
+    "length",
+    "length_law",
+    "length_rate",
+    "num_points",
+)
 
 
 def _environment(atmosphere: str):
@@ -99,8 +113,7 @@ def _tension_jumps(model, res, times) -> dict:
         k = int(cfg.first) - 1
         before = float(model.tensions_and_accelerations(tk - 1e-6, y, cfg)[0][k])
         after = float(model.tensions_and_accelerations(tk + 1e-6, y, cfg)[0][k])
-        out[name] = {"t": float(tk), "before_N": before, "after_N": after,
-                     "jump_N": after - before}
+        out[name] = {"t": float(tk), "before_N": before, "after_N": after, "jump_N": after - before}
     return out
 
 
@@ -149,18 +162,28 @@ def two_body(env, out: pathlib.Path, k_out: int) -> dict:
     tmin = np.asarray(diag.tension_min)
     i_min = int(np.argmin(tmin))
     summary["scenario1"] = {
-        "stage_times_s": st, "t_end_s": t_end, "wall_s": wall,
+        "stage_times_s": st,
+        "t_end_s": t_end,
+        "wall_s": wall,
         "tension_jumps": jumps,
-        "min_tension_N": float(res.min_tension), "min_tension_grid_t_s": float(ts[i_min]),
+        "min_tension_N": float(res.min_tension),
+        "min_tension_grid_t_s": float(ts[i_min]),
         "tension_after_t1_N": jumps["t1"]["after_N"],
         "length_at_t1_m": float(law.initial_phase().l1),
         "final_tension_N": float(diag.tension_satellite[-1]),
         "max_abs_phi_deg": float(np.degrees(np.max(np.abs(np.asarray(diag.phi))))),
-        "max_length_error_m": float(res.max_length_error), "slack": bool(res.slack)}
+        "max_length_error_m": float(res.max_length_error),
+        "slack": bool(res.slack),
+    }
     _write_series(out, "two_body_scenario1", diag)
     _figure(out, "fig3_two_body_scenario1", diag, "Scenario 1, two-mass model (Fig. 3)")
-    _figure(out, "fig4_two_body_scenario1_initial", diag,
-            "Scenario 1, two-mass model, initial part (Fig. 4)", t_max=3000.0)
+    _figure(
+        out,
+        "fig4_two_body_scenario1_initial",
+        diag,
+        "Scenario 1, two-mass model, initial part (Fig. 4)",
+        t_max=3000.0,
+    )
     # scenario 2: first run locates t1, the second puts t1 (and the later switches) on
     # the output grid (same shapes: no recompilation)
     model2, y02 = paper_deployment("2", n_max=2, environment=env)
@@ -186,23 +209,33 @@ def two_body(env, out: pathlib.Path, k_out: int) -> dict:
         j["before_N"] = float(law2.tension)
         j["jump_N"] = j["after_N"] - j["before_N"]
     summary["scenario2"] = {
-        "stage_times_s": st2, "t_end_s": t_end2, "wall_s": wall2,
-        "stage1_duration_s": st2[0], "stage1_ratio_to_scenario1": st2[0] / st[0],
+        "stage_times_s": st2,
+        "t_end_s": t_end2,
+        "wall_s": wall2,
+        "stage1_duration_s": st2[0],
+        "stage1_ratio_to_scenario1": st2[0] / st[0],
         "l1_m": float(res2.phase.l1),
-        "min_rate_stage1_m_s": float(rate[i_vmin]), "min_rate_t_s": float(ts2[i_vmin]),
+        "min_rate_stage1_m_s": float(rate[i_vmin]),
+        "min_rate_t_s": float(ts2[i_vmin]),
         "tension_jumps": jumps2,
         "tension_after_t1_N": jumps2.get("t1", {}).get("after_N"),
-        "min_tension_N": float(res2.min_tension), "slack": bool(res2.slack),
-        "max_length_error_m": float(res2.max_length_error)}
+        "min_tension_N": float(res2.min_tension),
+        "slack": bool(res2.slack),
+        "max_length_error_m": float(res2.max_length_error),
+    }
     _write_series(out, "two_body_scenario2", diag2)
     _figure(out, "fig5_two_body_scenario2", diag2, "Scenario 2, two-mass model (Fig. 5)")
-    _figure(out, "fig6_two_body_scenario2_initial", diag2,
-            "Scenario 2, two-mass model, initial part (Fig. 6)", t_max=4000.0)
+    _figure(
+        out,
+        "fig6_two_body_scenario2_initial",
+        diag2,
+        "Scenario 2, two-mass model, initial part (Fig. 6)",
+        t_max=4000.0,
+    )
     return summary
 
 
-def chain_deployment(env, out: pathlib.Path, scenario: str, n_max: int, t_end, k_out: int
-                     ) -> dict:
+def chain_deployment(env, out: pathlib.Path, scenario: str, n_max: int, t_end, k_out: int) -> dict:
     """Figs. 9-12: deployment with bead insertion (N grows from 2 to n_max)."""
     model, y0 = paper_deployment(scenario, n_max=n_max, environment=env)
     law = model.law
@@ -218,33 +251,40 @@ def chain_deployment(env, out: pathlib.Path, scenario: str, n_max: int, t_end, k
     wall = time.perf_counter() - t0
     ins = [float(x) for x in np.asarray(res.insertion_times) if np.isfinite(x)]
     a, lam = float(sysm.segment_length), float(sysm.insertion_offset)
-    entry = {"n_max": n_max, "t_end_s": float(t_end), "wall_s": wall,
-             "num_steps": int(res.num_steps), "insertions": len(ins),
-             "insertion_times_s": ins, "final_num_points": int(diag.num_points[-1]),
-             "min_tension_N": float(res.min_tension), "slack": bool(res.slack),
-             "max_length_error_m": float(res.max_length_error),
-             "max_d_m": float(np.max(np.asarray(diag.d))),
-             "max_abs_x_m": float(np.max(np.abs(np.asarray(diag.x)))),
-             "max_abs_y_m": float(np.max(np.abs(np.asarray(diag.y)))),
-             "success": bool(res.success)}
+    entry = {
+        "n_max": n_max,
+        "t_end_s": float(t_end),
+        "wall_s": wall,
+        "num_steps": int(res.num_steps),
+        "insertions": len(ins),
+        "insertion_times_s": ins,
+        "final_num_points": int(diag.num_points[-1]),
+        "min_tension_N": float(res.min_tension),
+        "slack": bool(res.slack),
+        "max_length_error_m": float(res.max_length_error),
+        "max_d_m": float(np.max(np.asarray(diag.d))),
+        "max_abs_x_m": float(np.max(np.abs(np.asarray(diag.x)))),
+        "max_abs_y_m": float(np.max(np.abs(np.asarray(diag.y)))),
+        "success": bool(res.success),
+    }
     if scenario == "1":
         ref = _law_insertion_times(law, ph, a, lam, len(ins))
         entry["law_insertion_times_s"] = ref
-        entry["max_insertion_time_diff_s"] = float(np.max(np.abs(np.array(ins) - ref))) \
-            if ins else None
-        entry["tension_jumps"] = _tension_jumps(model, res, {"t1": st[0], "t3": st[2],
-                                                             "t4": st[3]})
+        entry["max_insertion_time_diff_s"] = (
+            float(np.max(np.abs(np.array(ins) - ref))) if ins else None
+        )
+        entry["tension_jumps"] = _tension_jumps(model, res, {"t1": st[0], "t3": st[2], "t4": st[3]})
     else:
         entry["stage1_duration_s"] = float(res.phase.t1)
         entry["l1_m"] = float(res.phase.l1)
         stage1 = np.asarray(res.tension_control)
-        entry["min_rate_stage1_m_s"] = float(np.min(np.where(stage1, np.asarray(
-            diag.length_rate), np.inf)))
+        entry["min_rate_stage1_m_s"] = float(
+            np.min(np.where(stage1, np.asarray(diag.length_rate), np.inf))
+        )
     name = f"chain_scenario{scenario}_N{n_max}"
     _write_series(out, name, diag)
     fig = "fig9" if scenario == "1" else "fig11"
-    _figure(out, f"{fig}_{name}", diag, f"Scenario {scenario}, N_max = {n_max} (Fig. "
-            f"{fig[3:]})")
+    _figure(out, f"{fig}_{name}", diag, f"Scenario {scenario}, N_max = {n_max} (Fig. {fig[3:]})")
     return entry
 
 
@@ -265,16 +305,22 @@ def deployed_chain(env, out: pathlib.Path, n: int, t_end: float, k_out: int) -> 
         for i, t in enumerate(T0):
             fh.write(f"{i + 1},{(i + 0.5) * a:.3f},{t:.10g}\n")
     _figure(out, f"fig7_deployed_N{n}", diag, f"Deployed chain, N = {n} (Fig. 7)")
-    return {"n": n, "t_end_s": t_end, "wall_s": wall,
-            "T1_t0_N": float(T0[0]), "TN_t0_N": float(T0[-1]),
-            "T1_mean_N": float(np.mean(t1)), "TN_mean_N": float(np.mean(tn)),
-            "T1_range_N": [float(t1.min()), float(t1.max())],
-            "T1_gt_TN_always": bool(np.all(t1 > tn)),
-            "tension_monotone_t0": bool(np.all(np.diff(T0) < 0)),
-            "d_max_m": float(np.max(np.asarray(diag.d))),
-            "d_mean_m": float(np.mean(np.asarray(diag.d))),
-            "max_abs_phi_deg": float(np.degrees(np.max(np.abs(np.asarray(diag.phi))))),
-            "slack": bool(res.slack)}
+    return {
+        "n": n,
+        "t_end_s": t_end,
+        "wall_s": wall,
+        "T1_t0_N": float(T0[0]),
+        "TN_t0_N": float(T0[-1]),
+        "T1_mean_N": float(np.mean(t1)),
+        "TN_mean_N": float(np.mean(tn)),
+        "T1_range_N": [float(t1.min()), float(t1.max())],
+        "T1_gt_TN_always": bool(np.all(t1 > tn)),
+        "tension_monotone_t0": bool(np.all(np.diff(T0) < 0)),
+        "d_max_m": float(np.max(np.asarray(diag.d))),
+        "d_mean_m": float(np.mean(np.asarray(diag.d))),
+        "max_abs_phi_deg": float(np.degrees(np.max(np.abs(np.asarray(diag.phi))))),
+        "slack": bool(res.slack),
+    }
 
 
 def _tension_profile_figure(out: pathlib.Path, deployed: dict) -> None:
@@ -282,8 +328,7 @@ def _tension_profile_figure(out: pathlib.Path, deployed: dict) -> None:
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for n in deployed:
-        data = np.loadtxt(out / f"deployed_N{n}_tension_profile_t0.csv", delimiter=",",
-                          skiprows=1)
+        data = np.loadtxt(out / f"deployed_N{n}_tension_profile_t0.csv", delimiter=",", skiprows=1)
         ax.plot(data[:, 1] / 1e3, data[:, 2], ".-", lw=0.8, label=f"N = {n}")
     ax.axhline(2.7, color="k", ls=":", lw=0.8, label="paper: about 2.7 N")
     ax.set_xlabel("distance from satellite [km]")
@@ -298,9 +343,12 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/deploy_figures", help="output folder")
     ap.add_argument("--quick", action="store_true", help="short horizons, fewer N")
-    ap.add_argument("--atmosphere", choices=("gost", "exponential"), default=None,
-                    help="default: gost (the paper's kind), exponential with --quick "
-                         "(cheaper to compile)")
+    ap.add_argument(
+        "--atmosphere",
+        choices=("gost", "exponential"),
+        default=None,
+        help="default: gost (the paper's kind), exponential with --quick (cheaper to compile)",
+    )
     args = ap.parse_args(argv)
     if args.atmosphere is None:
         args.atmosphere = "exponential" if args.quick else "gost"
@@ -309,8 +357,14 @@ def main(argv=None) -> dict:
     t_start = time.perf_counter()
     env = _environment(args.atmosphere)
     period = 2.0 * math.pi / float(OrbitParams().mean_motion())
-    summary = {"quick": args.quick, "atmosphere": args.atmosphere, "gravity": "J2",
-               "rtol": RTOL, "atol": ATOL, "orbital_period_s": period}
+    summary = {
+        "quick": args.quick,
+        "atmosphere": args.atmosphere,
+        "gravity": "J2",
+        "rtol": RTOL,
+        "atol": ATOL,
+        "orbital_period_s": period,
+    }
     k_out = 401 if args.quick else 1601
     summary.update(two_body(env, out, k_out))
     if args.quick:
@@ -319,10 +373,12 @@ def main(argv=None) -> dict:
     else:
         chains = [("1", 40, None), ("2", 40, None), ("1", 20, None)]
         deployed_ns, t_dep = (20, 40, 80), period
-    summary["chain"] = {f"scenario{s}_N{n}": chain_deployment(env, out, s, n, te, k_out)
-                        for s, n, te in chains}
-    summary["deployed"] = {n: deployed_chain(env, out, n, t_dep, 201 if args.quick else 541)
-                           for n in deployed_ns}
+    summary["chain"] = {
+        f"scenario{s}_N{n}": chain_deployment(env, out, s, n, te, k_out) for s, n, te in chains
+    }
+    summary["deployed"] = {
+        n: deployed_chain(env, out, n, t_dep, 201 if args.quick else 541) for n in deployed_ns
+    }
     _tension_profile_figure(out, summary["deployed"])
     summary["paper_claims"] = _claims(summary)
     summary["total_wall_s"] = time.perf_counter() - t_start
@@ -336,18 +392,27 @@ def _claims(s: dict) -> dict:
     dep40 = s["deployed"].get(40, {})
     return {
         "deployed_tension_about_2.7N": {
-            "paper": 2.7, "eq13_massless_N": 3 * 6300.0 * 17.0 / 6317.0
-            * float(OrbitParams().mean_motion()) ** 2 * 31000.0,
-            "N40_T1_t0_N": dep40.get("T1_t0_N"), "N40_TN_t0_N": dep40.get("TN_t0_N"),
-            "N40_T1_mean_N": dep40.get("T1_mean_N")},
+            "paper": 2.7,
+            "eq13_massless_N": 3
+            * 6300.0
+            * 17.0
+            / 6317.0
+            * float(OrbitParams().mean_motion()) ** 2
+            * 31000.0,
+            "N40_T1_t0_N": dep40.get("T1_t0_N"),
+            "N40_TN_t0_N": dep40.get("TN_t0_N"),
+            "N40_T1_mean_N": dep40.get("T1_mean_N"),
+        },
         "first_stage_ends_near_1km_at_about_0.07N": {
             "scenario1": {"l1_m": s1["length_at_t1_m"], "T_after_t1_N": s1["tension_after_t1_N"]},
-            "scenario2": {"l1_m": s2["l1_m"], "T_after_t1_N": s2["tension_after_t1_N"]}},
-        "scenario2_stage1_more_than_4x_scenario1": {
-            "ratio": s2["stage1_ratio_to_scenario1"]},
+            "scenario2": {"l1_m": s2["l1_m"], "T_after_t1_N": s2["tension_after_t1_N"]},
+        },
+        "scenario2_stage1_more_than_4x_scenario1": {"ratio": s2["stage1_ratio_to_scenario1"]},
         "scenario1_smallest_tension_at_t1": {
-            "min_tension_N": s1["min_tension_N"], "T_after_t1_N": s1["tension_after_t1_N"],
-            "min_on_grid_at_s": s1["min_tension_grid_t_s"]},
+            "min_tension_N": s1["min_tension_N"],
+            "T_after_t1_N": s1["tension_after_t1_N"],
+            "min_on_grid_at_s": s1["min_tension_grid_t_s"],
+        },
         "T1_gt_TN": {str(n): d["T1_gt_TN_always"] for n, d in s["deployed"].items()},
     }
 

@@ -21,25 +21,29 @@ def _params(tmp_path, obj, name="p.json"):
     return str(p)
 
 
-@pytest.mark.parametrize("obj, word", [
-    ({"bogus": 1}, "bogus"),
-    ({"satellite_mass": -5}, "satellite_mass"),
-    ({"capsule_mass": 0}, "capsule_mass"),
-    ({"w0": 0.0013}, "t1"),
-    ({"l2": 100.0}, "l2"),
-    ({"l4": 3100.0}, "l3"),
-    ({"v1": "fast"}, "v1"),
-    ({"T0": -1.0}, "T0"),
-    ({"epoch_utc": "yesterday"}, "yesterday"),
-    ({"apogee_height": 100e3}, "apogee_height"),
-    ({"lambda": -2.0}, "lambda"),
-    ("[1, 2]", "JSON object"),
-    ("{not json", "not valid JSON"),
-])
+@pytest.mark.parametrize(
+    "obj, word",
+    [
+        ({"bogus": 1}, "bogus"),
+        ({"satellite_mass": -5}, "satellite_mass"),
+        ({"capsule_mass": 0}, "capsule_mass"),
+        ({"w0": 0.0013}, "t1"),
+        ({"l2": 100.0}, "l2"),
+        ({"l4": 3100.0}, "l3"),
+        ({"v1": "fast"}, "v1"),
+        ({"T0": -1.0}, "T0"),
+        ({"epoch_utc": "yesterday"}, "yesterday"),
+        ({"apogee_height": 100e3}, "apogee_height"),
+        ({"lambda": -2.0}, "lambda"),
+        ("[1, 2]", "JSON object"),
+        ("{not json", "not valid JSON"),
+    ],
+)
 def test_deploy_bad_params_exit_2(obj, word, tmp_path, capsys):
     scen = "2" if "T0" in str(obj) else "1"
-    code, out, err = _run(["deploy", "--scenario", scen, "--params", _params(tmp_path, obj)],
-                          capsys)
+    code, out, err = _run(
+        ["deploy", "--scenario", scen, "--params", _params(tmp_path, obj)], capsys
+    )
     assert code == 2
     assert word in err and err.count("\n") == 1 and "Traceback" not in err
     assert out == ""
@@ -50,23 +54,33 @@ def test_missing_params_file(capsys):
     assert code == 2 and "cannot read" in err
 
 
-@pytest.mark.parametrize("argv, word", [
-    (["deploy", "--n-max", "1"], "--n-max"),
-    (["deploy", "--n-max", "40", "--n-out", "1"], "--n-out"),
-    (["deployed", "--n", "1"], "--n"),
-    (["deploy", "--gravity", "egm96", "--mu", "4e14"], "egm96"),
-    (["deploy", "--scenario", "family", "--n-max", "80"], "n_max"),
-])
+@pytest.mark.parametrize(
+    "argv, word",
+    [
+        (["deploy", "--n-max", "1"], "--n-max"),
+        (["deploy", "--n-max", "40", "--n-out", "1"], "--n-out"),
+        (["deployed", "--n", "1"], "--n"),
+        (["deploy", "--gravity", "egm96", "--mu", "4e14"], "egm96"),
+        (["deploy", "--scenario", "family", "--n-max", "80"], "n_max"),
+    ],
+)
 def test_bad_flags_exit_2(argv, word, capsys):
     code, _, err = _run(argv, capsys)
     assert code == 2 and word in err and err.count("\n") == 1
 
 
-@pytest.mark.parametrize("argv", [["deploy", "--scenario", "3"], ["deploy", "--t-end", "-5"],
-                                  ["deployed", "--orbits", "nan"], ["deploy", "--rho0", "x"],
-                                  ["deploy", "--atmosphere", "gost", "--kp", "9.5"],
-                                  ["deployed", "--atmosphere", "gost", "--f81", "0"],
-                                  ["deploy", "--atmosphere", "gost", "--f107", "-1"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["deploy", "--scenario", "3"],
+        ["deploy", "--t-end", "-5"],
+        ["deployed", "--orbits", "nan"],
+        ["deploy", "--rho0", "x"],
+        ["deploy", "--atmosphere", "gost", "--kp", "9.5"],
+        ["deployed", "--atmosphere", "gost", "--f81", "0"],
+        ["deploy", "--atmosphere", "gost", "--f107", "-1"],
+    ],
+)
 def test_argparse_errors_exit_2(argv, capsys):
     with pytest.raises(SystemExit) as e:
         main(argv)
@@ -79,16 +93,34 @@ def test_deployed_params_rejects_law_key(tmp_path, capsys):
     assert code == 2 and "v0" in err
 
 
-KEYS = ("t", "length", "length_rate", "x", "y", "z", "phi", "d", "density_ratio",
-        "tension_min", "tension_max", "tension_satellite", "tension_capsule", "stage_times",
-        "insertion_times", "slack", "max_length_error")
+KEYS = (
+    "t",
+    "length",
+    "length_rate",
+    "x",
+    "y",
+    "z",
+    "phi",
+    "d",
+    "density_ratio",
+    "tension_min",
+    "tension_max",
+    "tension_satellite",
+    "tension_capsule",
+    "stage_times",
+    "insertion_times",
+    "slack",
+    "max_length_error",
+)
 
 
-@pytest.mark.parametrize("obj, word", [({"perigee_height": 140e3}, "120 km"),
-                                       ({"apogee_height": 1600e3}, "1500 km")])
+@pytest.mark.parametrize(
+    "obj, word", [({"perigee_height": 140e3}, "120 km"), ({"apogee_height": 1600e3}, "1500 km")]
+)
 def test_gost_height_range_exit_2(obj, word, tmp_path, capsys):
-    code, _, err = _run(["deployed", "--atmosphere", "gost", "--params",
-                         _params(tmp_path, obj)], capsys)
+    code, _, err = _run(
+        ["deployed", "--atmosphere", "gost", "--params", _params(tmp_path, obj)], capsys
+    )
     assert code == 2 and word in err and err.count("\n") == 1
 
 
@@ -96,9 +128,31 @@ def test_deployed_json_and_out_gost(tmp_path, capsys):
     from tether_jax.environment import GOSTAtmosphere, eci_to_ecef
     from tether_jax.tether import paper_deployed
 
-    code, out, _ = _run(["deployed", "--n", "4", "--t-end", "60", "--n-out", "4", "--json",
-                         "--gravity", "point", "--atmosphere", "gost", "--f107", "210",
-                         "--f81", "180", "--kp", "4", "--out", str(tmp_path / "o")], capsys)
+    code, out, _ = _run(
+        [
+            "deployed",
+            "--n",
+            "4",
+            "--t-end",
+            "60",
+            "--n-out",
+            "4",
+            "--json",
+            "--gravity",
+            "point",
+            "--atmosphere",
+            "gost",
+            "--f107",
+            "210",
+            "--f81",
+            "180",
+            "--kp",
+            "4",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capsys,
+    )
     assert code == 0
     d = json.loads(out)
     assert all(k in d for k in KEYS)
@@ -119,8 +173,23 @@ def test_deployed_json_and_out_gost(tmp_path, capsys):
 
 def test_deploy_json_scenario2_tension_stage(capsys):
     # Sec. 3, scenario 2 on the two-mass model (point gravity, no air), stage 1 and after
-    code, out, _ = _run(["deploy", "--scenario", "2", "--gravity", "point", "--atmosphere",
-                         "none", "--t-end", "2500", "--n-out", "251", "--json"], capsys)
+    code, out, _ = _run(
+        [
+            "deploy",
+            "--scenario",
+            "2",
+            "--gravity",
+            "point",
+            "--atmosphere",
+            "none",
+            "--t-end",
+            "2500",
+            "--n-out",
+            "251",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0
     d = json.loads(out)
     assert all(k in d for k in KEYS) and d["insertion_times"] == []

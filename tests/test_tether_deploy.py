@@ -34,13 +34,15 @@ def ref():
 def test_scenario1_stage_times_vs_reference():
     law = KinematicLaw()
     r = ref()
-    np.testing.assert_allclose(law.stage_times(law.initial_phase()),
-                               r["scenario1_stage_times_s"], rtol=1e-12)
+    np.testing.assert_allclose(
+        law.stage_times(law.initial_phase()), r["scenario1_stage_times_s"], rtol=1e-12
+    )
     l1 = law.profile(law.stage_times(law.initial_phase())[0], law.initial_phase())[0]
     np.testing.assert_allclose(l1, r["scenario1_l1_l3_m"][0], rtol=1e-12)
     t3 = law.stage_times(law.initial_phase())[2]
-    np.testing.assert_allclose(law.profile(t3, law.initial_phase())[0], r["scenario1_l1_l3_m"][1],
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        law.profile(t3, law.initial_phase())[0], r["scenario1_l1_l3_m"][1], rtol=1e-12
+    )
 
 
 def test_law_is_continuous_and_smooth():
@@ -53,9 +55,17 @@ def test_law_is_continuous_and_smooth():
     assert float(law.profile(1e6, ph)[0]) == pytest.approx(31000.0)
 
 
-@pytest.mark.parametrize("kw, name", [({"w0": 0.0013}, "t1"), ({"l2": 100.0}, "l2"),
-                                      ({"l4": 3200.0}, "l3"), ({"w1": 0.001}, "w1"),
-                                      ({"v1": -1.0}, "v1"), ({"l0": -1.0}, "l0")])
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"w0": 0.0013}, "t1"),
+        ({"l2": 100.0}, "l2"),
+        ({"l4": 3200.0}, "l3"),
+        ({"w1": 0.001}, "w1"),
+        ({"v1": -1.0}, "v1"),
+        ({"l0": -1.0}, "l0"),
+    ],
+)
 def test_inconsistent_law_rejected(kw, name):
     with pytest.raises(ValueError, match=name):
         KinematicLaw(**kw)
@@ -184,8 +194,7 @@ def test_reverse_mode_grad_matches_forward_mode():
     v0 = jnp.asarray(-1.0)
     g = eqx.filter_jit(jax.grad(lambda v: _loss(v)[0]))(v0)
     fwd = dfx.ForwardMode()
-    _, d = eqx.filter_jit(lambda v: jax.jvp(lambda u: _loss(u, fwd)[0], (v,), (jnp.ones(()),))
-                          )(v0)
+    _, d = eqx.filter_jit(lambda v: jax.jvp(lambda u: _loss(u, fwd)[0], (v,), (jnp.ones(()),)))(v0)
     np.testing.assert_allclose(g, d, rtol=1e-8)  # two AD modes of the same discrete map
 
 
@@ -198,8 +207,9 @@ def test_scenario1_two_body_law_switch():
     res = deploy(model, y0, ts)
     assert bool(res.success) and not bool(res.slack)
     d = chain_diagnostics(model, res)
-    np.testing.assert_allclose(d.length, [law.profile(t, law.initial_phase())[0] for t in ts],
-                               atol=1e-6)  # the constraint holds to the tolerance
+    np.testing.assert_allclose(
+        d.length, [law.profile(t, law.initial_phase())[0] for t in ts], atol=1e-6
+    )  # the constraint holds to the tolerance
     np.testing.assert_allclose(np.asarray(d.length_rate)[[0, 3]], [1.5, 1.0], atol=1e-6)
     assert res.max_length_error < 1e-6
     # tension jump at t1 from (16): Delta T = -m Delta l'' with the reduced mass m

@@ -82,13 +82,14 @@ def test_tension_solve_vs_dense_lagrange_multipliers():
     T, _ = _tensions(model, 0.0, y, cfg)
     n = 8
     m = np.asarray(model.masses(cfg))
-    a_ext = np.asarray(model.environment.accelerations(0.0, y.position, y.velocity,
-                                                        model.ballistic(0.0, y, cfg)))
+    a_ext = np.asarray(
+        model.environment.accelerations(0.0, y.position, y.velocity, model.ballistic(0.0, y, cfg))
+    )
     P, V = np.asarray(y.position), np.asarray(y.velocity)
     J = np.zeros((n - 1, 3 * n))
     for i in range(n - 1):
         e = (P[i + 1] - P[i]) / np.linalg.norm(P[i + 1] - P[i])
-        J[i, 3 * i:3 * i + 3], J[i, 3 * i + 3:3 * i + 6] = -e, e
+        J[i, 3 * i : 3 * i + 3], J[i, 3 * i + 3 : 3 * i + 6] = -e, e
     Minv = np.repeat(1.0 / m, 3)
     K = (J * Minv) @ J.T
     dv = V[1:] - V[:-1]
@@ -140,8 +141,9 @@ def test_stationary_solution_13_reproduced():
     ts = jnp.linspace(0.0, 2 * math.pi / w, 9)
     res = simulate_chain(model, y0, ts)
     cfg = model.initial_config()
-    T = eqx.filter_jit(jax.vmap(lambda y: model.tensions_and_accelerations(0.0, y, cfg)[0][0])
-                       )(res.states)
+    T = eqx.filter_jit(jax.vmap(lambda y: model.tensions_and_accelerations(0.0, y, cfg)[0][0]))(
+        res.states
+    )
     # exact relative equilibrium: T stays at (7) to integration accuracy
     np.testing.assert_allclose(T, T_exact, rtol=1e-7)
     m = 6300.0 * 17.0 / 6317.0

@@ -13,68 +13,153 @@ import os
 
 from ._common import CliError, check_range, emit_json, finite_float, load_json_object
 
-SYSTEM_KEYS = ("satellite_mass", "capsule_mass", "tether_length", "tether_mass",
-               "tether_diameter", "c_satellite", "c_capsule", "c_capsule_initial",
-               "c_capsule_switch_length")
+SYSTEM_KEYS = (
+    "satellite_mass",
+    "capsule_mass",
+    "tether_length",
+    "tether_mass",
+    "tether_diameter",
+    "c_satellite",
+    "c_capsule",
+    "c_capsule_initial",
+    "c_capsule_switch_length",
+)
 LAW_KEYS = ("v0", "v1", "w0", "w1", "l0", "l2", "l4", "T0", "family_v0", "v0_scenario2")
-OTHER_KEYS = ("alpha_deg", "lambda", "perigee_height", "apogee_height", "inclination_deg",
-              "raan_deg", "arg_perigee_deg", "epoch_utc")
+OTHER_KEYS = (
+    "alpha_deg",
+    "lambda",
+    "perigee_height",
+    "apogee_height",
+    "inclination_deg",
+    "raan_deg",
+    "arg_perigee_deg",
+    "epoch_utc",
+)
 PARAM_KEYS = SYSTEM_KEYS + LAW_KEYS + OTHER_KEYS
 
 
 def _env_flags(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--gravity", choices=("point", "j2", "egm96"), default="j2",
-                   help="gravity model (default j2; egm96 = degree/order 8 as the paper)")
-    p.add_argument("--mu", type=finite_float("--mu", 0.0, lo_open=True), default=None,
-                   help="gravitational parameter [m^3/s^2]")
-    p.add_argument("--earth-radius", type=finite_float("--earth-radius", 0.0, lo_open=True),
-                   default=None, help="reference radius [m]")
+    p.add_argument(
+        "--gravity",
+        choices=("point", "j2", "egm96"),
+        default="j2",
+        help="gravity model (default j2; egm96 = degree/order 8 as the paper)",
+    )
+    p.add_argument(
+        "--mu",
+        type=finite_float("--mu", 0.0, lo_open=True),
+        default=None,
+        help="gravitational parameter [m^3/s^2]",
+    )
+    p.add_argument(
+        "--earth-radius",
+        type=finite_float("--earth-radius", 0.0, lo_open=True),
+        default=None,
+        help="reference radius [m]",
+    )
     p.add_argument("--j2", type=finite_float("--j2"), default=None, help="J2 [-]")
-    p.add_argument("--atmosphere", choices=("none", "exponential", "gost"),
-                   default="exponential", help="atmosphere (default exponential)")
-    p.add_argument("--rho0", type=finite_float("--rho0", 0.0), default=7.248e-11,
-                   help="exponential: density at h0 [kg/m^3] (default 7.248e-11)")
-    p.add_argument("--h0", type=finite_float("--h0"), default=250e3,
-                   help="exponential: reference height above WGS-84 [m] (default 250e3)")
-    p.add_argument("--scale-height", type=finite_float("--scale-height", 0.0, lo_open=True),
-                   default=45.546e3, help="exponential: scale height [m] (default 45546)")
-    p.add_argument("--f107", type=finite_float("--f107", 0.0, lo_open=True), default=150.0,
-                   help="GOST: daily F10.7 [sfu] (default 150, as the paper)")
-    p.add_argument("--f81", type=finite_float("--f81", 0.0, lo_open=True), default=150.0,
-                   help="GOST: 81-day mean F10.7 [sfu] (default 150, as the paper)")
-    p.add_argument("--kp", type=finite_float("--kp", 0.0, 9.0), default=8.0 / 3.0,
-                   help="GOST: daily Kp in [0, 9] (default 8/3, i.e. the paper's Ap = 12)")
-    p.add_argument("--params", default=None, metavar="FILE.json",
-                   help="JSON object of parameter overrides: " + ", ".join(PARAM_KEYS))
+    p.add_argument(
+        "--atmosphere",
+        choices=("none", "exponential", "gost"),
+        default="exponential",
+        help="atmosphere (default exponential)",
+    )
+    p.add_argument(
+        "--rho0",
+        type=finite_float("--rho0", 0.0),
+        default=7.248e-11,
+        help="exponential: density at h0 [kg/m^3] (default 7.248e-11)",
+    )
+    p.add_argument(
+        "--h0",
+        type=finite_float("--h0"),
+        default=250e3,
+        help="exponential: reference height above WGS-84 [m] (default 250e3)",
+    )
+    p.add_argument(
+        "--scale-height",
+        type=finite_float("--scale-height", 0.0, lo_open=True),
+        default=45.546e3,
+        help="exponential: scale height [m] (default 45546)",
+    )
+    p.add_argument(
+        "--f107",
+        type=finite_float("--f107", 0.0, lo_open=True),
+        default=150.0,
+        help="GOST: daily F10.7 [sfu] (default 150, as the paper)",
+    )
+    p.add_argument(
+        "--f81",
+        type=finite_float("--f81", 0.0, lo_open=True),
+        default=150.0,
+        help="GOST: 81-day mean F10.7 [sfu] (default 150, as the paper)",
+    )
+    p.add_argument(
+        "--kp",
+        type=finite_float("--kp", 0.0, 9.0),
+        default=8.0 / 3.0,
+        help="GOST: daily Kp in [0, 9] (default 8/3, i.e. the paper's Ap = 12)",
+    )
+    p.add_argument(
+        "--params",
+        default=None,
+        metavar="FILE.json",
+        help="JSON object of parameter overrides: " + ", ".join(PARAM_KEYS),
+    )
     p.add_argument("--n-out", type=int, default=201, help="number of output times (>= 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", default=None, metavar="DIR", help="write data and PNG figures")
     p.add_argument("--rtol", type=finite_float("--rtol", 0.0, lo_open=True), default=1e-10)
     p.add_argument("--atol", type=finite_float("--atol", 0.0, lo_open=True), default=1e-9)
-    p.add_argument("--baumgarte", type=finite_float("--baumgarte", 0.0), default=0.0,
-                   help="constraint stabilisation rate [1/s] (0: off, as the paper)")
-    p.add_argument("--frame", choices=("inertial", "greenwich"), default="inertial",
-                   help="velocity used to build the orbital frame (19) for x, y, z, phi")
+    p.add_argument(
+        "--baumgarte",
+        type=finite_float("--baumgarte", 0.0),
+        default=0.0,
+        help="constraint stabilisation rate [1/s] (0: off, as the paper)",
+    )
+    p.add_argument(
+        "--frame",
+        choices=("inertial", "greenwich"),
+        default="inertial",
+        help="velocity used to build the orbital frame (19) for x, y, z, phi",
+    )
 
 
 def register(subparsers) -> None:
     """Add the ``deploy`` and ``deployed`` commands."""
-    p = subparsers.add_parser("deploy", help="deploy the tether (scenario 1, 2 or family)",
-                              description=__doc__.splitlines()[0])
+    p = subparsers.add_parser(
+        "deploy",
+        help="deploy the tether (scenario 1, 2 or family)",
+        description=__doc__.splitlines()[0],
+    )
     p.add_argument("--scenario", choices=("1", "2", "family"), default="1")
-    p.add_argument("--n-max", type=int, default=2,
-                   help="N_max points (2: two-body model; default 2)")
-    p.add_argument("--t-end", type=finite_float("--t-end", 0.0, lo_open=True), default=None,
-                   help="end time [s] (default: t4 + 1000 s; family: tau_{N_max-1})")
+    p.add_argument(
+        "--n-max", type=int, default=2, help="N_max points (2: two-body model; default 2)"
+    )
+    p.add_argument(
+        "--t-end",
+        type=finite_float("--t-end", 0.0, lo_open=True),
+        default=None,
+        help="end time [s] (default: t4 + 1000 s; family: tau_{N_max-1})",
+    )
     _env_flags(p)
     p.set_defaults(func=run_deploy)
-    q = subparsers.add_parser("deployed", help="fly the deployed chain of Sec. 4",
-                              description=__doc__.splitlines()[0])
+    q = subparsers.add_parser(
+        "deployed", help="fly the deployed chain of Sec. 4", description=__doc__.splitlines()[0]
+    )
     q.add_argument("--n", type=int, default=40, help="number of points N (>= 2; default 40)")
-    q.add_argument("--orbits", type=finite_float("--orbits", 0.0, lo_open=True), default=1.0,
-                   help="duration in orbital periods (default 1)")
-    q.add_argument("--t-end", type=finite_float("--t-end", 0.0, lo_open=True), default=None,
-                   help="end time [s] (overrides --orbits)")
+    q.add_argument(
+        "--orbits",
+        type=finite_float("--orbits", 0.0, lo_open=True),
+        default=1.0,
+        help="duration in orbital periods (default 1)",
+    )
+    q.add_argument(
+        "--t-end",
+        type=finite_float("--t-end", 0.0, lo_open=True),
+        default=None,
+        help="end time [s] (overrides --orbits)",
+    )
     _env_flags(q)
     q.set_defaults(func=run_deployed)
 
@@ -102,8 +187,17 @@ def _build(args, n_points):
     params = _load_params(args.params)
     if args.n_out < 2:
         raise CliError(f"--n-out must be >= 2, got {args.n_out}")
-    orbit_kw = {k: params[k] for k in ("perigee_height", "apogee_height", "inclination_deg",
-                                       "arg_perigee_deg", "epoch_utc") if k in params}
+    orbit_kw = {
+        k: params[k]
+        for k in (
+            "perigee_height",
+            "apogee_height",
+            "inclination_deg",
+            "arg_perigee_deg",
+            "epoch_utc",
+        )
+        if k in params
+    }
     if "raan_deg" in params:
         orbit_kw["node_longitude_deg"] = params["raan_deg"]
     if "epoch_utc" in orbit_kw:
@@ -134,12 +228,16 @@ def _build(args, n_points):
         # the model's range is 120-1500 km; it clamps outside, the CLI refuses instead
         lowest = float(orbit.perigee_height) - float(params.get("tether_length", 31000.0))
         if lowest < envm.GOST_MIN_HEIGHT:
-            raise CliError(f"--atmosphere gost: perigee_height - tether_length = "
-                           f"{lowest / 1e3:g} km is below the model's 120 km")
+            raise CliError(
+                f"--atmosphere gost: perigee_height - tether_length = "
+                f"{lowest / 1e3:g} km is below the model's 120 km"
+            )
         if float(orbit.apogee_height) > envm.GOST_MAX_HEIGHT:
-            raise CliError(f"--atmosphere gost: apogee_height = "
-                           f"{float(orbit.apogee_height) / 1e3:g} km is above the model's "
-                           f"1500 km")
+            raise CliError(
+                f"--atmosphere gost: apogee_height = "
+                f"{float(orbit.apogee_height) / 1e3:g} km is above the model's "
+                f"1500 km"
+            )
     environment = tj.default_environment(orbit, gravity=gravity, atmosphere=atmosphere)
     if n_points < 2:
         raise CliError(f"N-max must be >= 2, got {n_points}")
@@ -179,28 +277,48 @@ def _finish(args, out, title):
         from ..tether._diagnostics import Diagnostics
         from ..tether.plotting import plot_diagnostics
 
-        fields = {k: np.asarray(out[k]) for k in ("t", "x", "y", "z", "phi", "d",
-                                                   "density_ratio", "tension_min",
-                                                   "tension_max", "tension_satellite",
-                                                   "tension_capsule", "length",
-                                                   "length_rate")}
-        diag = Diagnostics(density=np.asarray(out["density"]), length_law=fields["length"],
-                           num_points=np.asarray(out["num_points"]), **fields)
+        fields = {
+            k: np.asarray(out[k])
+            for k in (
+                "t",
+                "x",
+                "y",
+                "z",
+                "phi",
+                "d",
+                "density_ratio",
+                "tension_min",
+                "tension_max",
+                "tension_satellite",
+                "tension_capsule",
+                "length",
+                "length_rate",
+            )
+        }
+        diag = Diagnostics(
+            density=np.asarray(out["density"]),
+            length_law=fields["length"],
+            num_points=np.asarray(out["num_points"]),
+            **fields,
+        )
         fig, _ = plot_diagnostics(diag, title)
         fig.savefig(os.path.join(args.out, "diagnostics.png"), dpi=110)
         n = len(fields["t"])
         early = max(2, n // 10)
         fig2, _ = plot_diagnostics(
             Diagnostics(**{k: getattr(diag, k)[:early] for k in Diagnostics.__annotations__}),
-            title + " (initial part)")
+            title + " (initial part)",
+        )
         fig2.savefig(os.path.join(args.out, "diagnostics_initial.png"), dpi=110)
     if args.json:
         emit_json(out)
     else:
-        print(f"{title}: t_end = {out['t'][-1]:.1f} s, length = {out['length'][-1]:.3f} m, "
-              f"min tension = {out['min_tension']:.5g} N, slack = {out['slack']}, "
-              f"insertions = {len(out['insertion_times'])}, "
-              f"max length error = {out['max_length_error']:.3g} m")
+        print(
+            f"{title}: t_end = {out['t'][-1]:.1f} s, length = {out['length'][-1]:.3f} m, "
+            f"min tension = {out['min_tension']:.5g} N, slack = {out['slack']}, "
+            f"insertions = {len(out['insertion_times'])}, "
+            f"max length error = {out['max_length_error']:.3g} m"
+        )
     return 0 if out["success"] else 1
 
 
@@ -218,17 +336,26 @@ def run_deploy(args) -> int:
     law = _law(tj, args.scenario, params, mm)
     if "alpha_deg" in params:
         check_range("alpha_deg", params["alpha_deg"], -360.0, 360.0)
-    model, y0 = tj.paper_deployment(args.scenario, args.n_max, system=system, orbit=orbit,
-                                    environment=environment, law=law,
-                                    alpha_deg=params.get("alpha_deg", 120.0),
-                                    baumgarte_rate=args.baumgarte)
+    model, y0 = tj.paper_deployment(
+        args.scenario,
+        args.n_max,
+        system=system,
+        orbit=orbit,
+        environment=environment,
+        law=law,
+        alpha_deg=params.get("alpha_deg", 120.0),
+        baumgarte_rate=args.baumgarte,
+    )
     stage = law.stage_times(law.initial_phase())
     if args.t_end is not None:
         t_end = args.t_end
     elif args.scenario == "family":
         if args.n_max > 2:
-            t_end = float(law.insertion_times(system.segment_length, system.insertion_offset,
-                                              args.n_max - 1)[-1])
+            t_end = float(
+                law.insertion_times(system.segment_length, system.insertion_offset, args.n_max - 1)[
+                    -1
+                ]
+            )
         else:
             t_end = 5410.0
     elif args.scenario == "1":
@@ -240,8 +367,16 @@ def run_deploy(args) -> int:
     diag = tj.chain_diagnostics(model, res, frame=args.frame)
     st = [float(x) for x in law.stage_times(res.phase)]
     st = [x for x in st if math.isfinite(x) and x <= t_end] if args.scenario != "family" else []
-    out = _collect(res, diag, {"stage_times": st, "scenario": args.scenario,
-                               "n_max": args.n_max, "t1_stage1_end": st[0] if st else None})
+    out = _collect(
+        res,
+        diag,
+        {
+            "stage_times": st,
+            "scenario": args.scenario,
+            "n_max": args.n_max,
+            "t1_stage1_end": st[0] if st else None,
+        },
+    )
     return _finish(args, out, f"deploy scenario {args.scenario}, N_max = {args.n_max}")
 
 
@@ -256,8 +391,9 @@ def run_deployed(args) -> int:
     unused = [k for k in LAW_KEYS + ("alpha_deg", "lambda") if k in params]
     if unused:
         raise CliError(f"--params: {unused[0]} is a deployment parameter, not used by deployed")
-    model, y0 = tj.paper_deployed(args.n, system=system, orbit=orbit, environment=environment,
-                                  baumgarte_rate=args.baumgarte)
+    model, y0 = tj.paper_deployed(
+        args.n, system=system, orbit=orbit, environment=environment, baumgarte_rate=args.baumgarte
+    )
     mu = getattr(environment.gravity, "mu", 3.986004418e14)
     period = 2.0 * math.pi / float(orbit.mean_motion(mu))
     t_end = args.t_end if args.t_end is not None else args.orbits * period
@@ -271,18 +407,36 @@ def run_deployed(args) -> int:
 def _collect(res, diag, extra):
     import numpy as np
 
-    keys = ("t", "length", "length_rate", "x", "y", "z", "phi", "d", "density",
-            "density_ratio",
-            "tension_min", "tension_max", "tension_satellite", "tension_capsule")
+    keys = (
+        "t",
+        "length",
+        "length_rate",
+        "x",
+        "y",
+        "z",
+        "phi",
+        "d",
+        "density",
+        "density_ratio",
+        "tension_min",
+        "tension_max",
+        "tension_satellite",
+        "tension_capsule",
+    )
     out = {k: np.asarray(getattr(diag, "t" if k == "t" else k)) for k in keys}
     ins = np.asarray(res.insertion_times)
     min_t = min(float(res.min_tension), float(np.min(out["tension_min"])))
     if not math.isfinite(min_t):
         min_t = float("nan")
     lerr = np.abs(np.asarray(diag.length) - np.asarray(diag.length_law))
-    out.update(insertion_times=ins[np.isfinite(ins)], slack=bool(not min_t > 0.0),
-               max_length_error=float(max(float(res.max_length_error), float(np.max(lerr)))),
-               min_tension=min_t, num_points=np.asarray(diag.num_points),
-               num_steps=int(res.num_steps), success=bool(res.success))
+    out.update(
+        insertion_times=ins[np.isfinite(ins)],
+        slack=bool(not min_t > 0.0),
+        max_length_error=float(max(float(res.max_length_error), float(np.max(lerr)))),
+        min_tension=min_t,
+        num_points=np.asarray(diag.num_points),
+        num_steps=int(res.num_steps),
+        success=bool(res.success),
+    )
     out.update(extra)
     return out

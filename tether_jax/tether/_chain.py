@@ -79,8 +79,7 @@ class TetherSystem(eqx.Module):
     c_satellite: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=0.0016)
     c_capsule: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=0.289)
     c_capsule_initial: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=0.023)
-    c_capsule_switch_length: Float[Array, ""] = eqx.field(converter=jnp.asarray,
-                                                          default=3000.0)
+    c_capsule_switch_length: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=3000.0)
     insertion_offset: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=2.0)
     num_points: int = eqx.field(static=True, default=2)
 
@@ -116,8 +115,11 @@ class TetherSystem(eqx.Module):
     @property
     def c_bead(self) -> Float[Array, ""]:
         """Bead ballistic coefficient c = l_max D/m' [m^2/kg] (about 5.2 for the paper)."""
-        return self.tether_length * self.tether_diameter / jnp.where(
-            self.tether_mass > 0, self.tether_mass, 1.0)
+        return (
+            self.tether_length
+            * self.tether_diameter
+            / jnp.where(self.tether_mass > 0, self.tether_mass, 1.0)
+        )
 
 
 def _maybe_float(x):
@@ -150,8 +152,9 @@ class TetherEnvironment(eqx.Module):
     gravity: eqx.Module = eqx.field(default_factory=PointMassGravity)
     atmosphere: eqx.Module | None = None
     epoch_j2000: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=0.0)
-    earth_rotation_rate: Float[Array, ""] = eqx.field(converter=jnp.asarray,
-                                                      default=EARTH_ROTATION_RATE)
+    earth_rotation_rate: Float[Array, ""] = eqx.field(
+        converter=jnp.asarray, default=EARTH_ROTATION_RATE
+    )
 
     def gravity_eci(self, t, r):
         """Gravitational acceleration [m/s^2], ECI, at ECI positions ``(..., 3)``."""
@@ -210,8 +213,9 @@ class BeadChain(eqx.Module):
         """Point masses [kg] of all slots (reel beads carry their own mass too)."""
         n = self.num_points
         s = self.system
-        return jnp.concatenate([config.satellite_mass[None],
-                                jnp.full((n - 2,), s.bead_mass), s.capsule_mass[None]])
+        return jnp.concatenate(
+            [config.satellite_mass[None], jnp.full((n - 2,), s.bead_mass), s.capsule_mass[None]]
+        )
 
     def law_length(self, t, config: ChainConfig):
         """Prescribed total length and its derivatives ``(l, l', l'')`` at ``t``."""
@@ -265,8 +269,9 @@ class BeadChain(eqx.Module):
         """
         n = self.num_points
         masses = self.masses(config)
-        a_ext = self.environment.accelerations(t, y.position, y.velocity,
-                                               self.ballistic(t, y, config))
+        a_ext = self.environment.accelerations(
+            t, y.position, y.velocity, self.ballistic(t, y, config)
+        )
         j, active, tail, dr, dv, length, e = self._segments(y, config)
         da = a_ext[1:] - a_ext[tail]
         is_first = j == config.first

@@ -60,8 +60,9 @@ class ChainResult(eqx.Module):
 
     def config_at(self, i) -> ChainConfig:
         """The :class:`ChainConfig` in force at output ``i``."""
-        return ChainConfig(self.first[i], self.satellite_mass[i], self.tension_control[i],
-                           self.phase)
+        return ChainConfig(
+            self.first[i], self.satellite_mass[i], self.tension_control[i], self.phase
+        )
 
 
 def _step_diagnostics(model: BeadChain):
@@ -73,17 +74,26 @@ def _step_diagnostics(model: BeadChain):
             err = jnp.zeros(())
         else:
             law = model.law_length(t, config)[0]
-            err = jnp.where(config.tension_control, 0.0,
-                            jnp.abs(model.deployed_length(t, y, config) - law))
+            err = jnp.where(
+                config.tension_control, 0.0, jnp.abs(model.deployed_length(t, y, config) - law)
+            )
         return tmin, err
 
     return fn
 
 
 @eqx.filter_jit
-def simulate_chain(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
-                   rtol: float = 1e-10, atol: float = 1e-9, solver: str = "dopri8",
-                   max_steps: int = 200_000, throw: bool = True) -> ChainResult:
+def simulate_chain(
+    model: BeadChain,
+    y0: ChainState,
+    ts: Float[Array, " times"],
+    *,
+    rtol: float = 1e-10,
+    atol: float = 1e-9,
+    solver: str = "dopri8",
+    max_steps: int = 200_000,
+    throw: bool = True,
+) -> ChainResult:
     """Integrate a chain with fixed configuration (no insertions), e.g. Sec. 4 (Fig. 7).
 
     Goes through :func:`tether_jax.solve.integrate`; tension and length diagnostics are
@@ -107,22 +117,38 @@ def simulate_chain(model: BeadChain, y0: ChainState, ts: Float[Array, " times"],
     """
     require_x64()
     config = model.initial_config(first=1)
-    sol = integrate(model.vector_field, y0, ts, config, rtol=rtol, atol=atol, solver=solver,
-                    max_steps=max_steps, throw=throw)
+    sol = integrate(
+        model.vector_field,
+        y0,
+        ts,
+        config,
+        rtol=rtol,
+        atol=atol,
+        solver=solver,
+        max_steps=max_steps,
+        throw=throw,
+    )
     fn = jax.vmap(_step_diagnostics(model), in_axes=(0, 0, None))
     tmin, err = fn(sol.ts, sol.ys, config)
     nt = sol.ts.shape[0]
     return ChainResult(
-        ts=sol.ts, states=sol.ys, first=jnp.full((nt,), config.first),
+        ts=sol.ts,
+        states=sol.ys,
+        first=jnp.full((nt,), config.first),
         satellite_mass=jnp.full((nt,), config.satellite_mass),
-        tension_control=jnp.full((nt,), config.tension_control), phase=config.phase,
+        tension_control=jnp.full((nt,), config.tension_control),
+        phase=config.phase,
         insertion_times=jnp.full((max(model.num_points - 2, 0),), jnp.inf),
-        min_tension=jnp.min(tmin), max_length_error=jnp.max(err),
-        num_steps=sol.num_steps, success=sol.success)
+        min_tension=jnp.min(tmin),
+        max_length_error=jnp.max(err),
+        num_steps=sol.num_steps,
+        success=sol.success,
+    )
 
 
-def insert_bead(model: BeadChain, y: ChainState, config: ChainConfig
-                ) -> tuple[ChainState, ChainConfig]:
+def insert_bead(
+    model: BeadChain, y: ChainState, config: ChainConfig
+) -> tuple[ChainState, ChainConfig]:
     """The transition from N-1 to N points, (27)-(31), as a masked update.
 
     The satellite ``M1`` (slot 0) splits into ``m1 = M1 - m`` and a bead ``m`` (slot
@@ -185,10 +211,18 @@ def _select(pred, a, b):
 
 
 @eqx.filter_jit
-def deploy(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
-           rtol: float = 1e-10, atol: float = 1e-9, solver: str = "dopri8",
-           max_steps: int = 20_000, throw: bool = True,
-           adjoint: dfx.AbstractAdjoint | None = None) -> ChainResult:
+def deploy(
+    model: BeadChain,
+    y0: ChainState,
+    ts: Float[Array, " times"],
+    *,
+    rtol: float = 1e-10,
+    atol: float = 1e-9,
+    solver: str = "dopri8",
+    max_steps: int = 20_000,
+    throw: bool = True,
+    adjoint: dfx.AbstractAdjoint | None = None,
+) -> ChainResult:
     """Deploy the tether: two bodies at t0, a bead inserted each time the first segment
     reaches ``a + lambda``, up to ``N_max = model.num_points`` points.
 
@@ -216,8 +250,10 @@ def deploy(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
     """
     require_x64()
     if model.law is None:
-        raise ValueError("`model.law` must be a deployment law for `deploy`; "
-                         "use `simulate_chain` for fixed lengths.")
+        raise ValueError(
+            "`model.law` must be a deployment law for `deploy`; "
+            "use `simulate_chain` for fixed lengths."
+        )
     if solver not in SOLVERS:
         raise ValueError(f"`solver` must be one of {sorted(SOLVERS)}, got {solver!r}.")
     ts = jnp.asarray(ts, dtype=float)
@@ -242,8 +278,11 @@ def deploy(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
         rate = jnp.dot(d, y.velocity[config.first] - y.velocity[0]) / jnp.linalg.norm(d)
         return jnp.where(config.tension_control, rate - v1_end, -1.0)
 
-    event = dfx.Event([ins_cond, stage_cond], root_finder=optx.Newton(rtol=1e-12, atol=1e-9),
-                      direction=[True, True])
+    event = dfx.Event(
+        [ins_cond, stage_cond],
+        root_finder=optx.Newton(rtol=1e-12, atol=1e-9),
+        direction=[True, True],
+    )
     step_fn = _step_diagnostics(model)
     adj = adjoint if adjoint is not None else dfx.RecursiveCheckpointAdjoint()
 
@@ -252,12 +291,29 @@ def deploy(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
         jumps = law.stage_times(config.phase)
         jumps = jnp.clip(jnp.where(jnp.isfinite(jumps), jumps, t_end), t0, t_end)
         jumps = jnp.where(config.tension_control, t_end, jumps)
-        saveat = dfx.SaveAt(subs=[dfx.SubSaveAt(ts=jnp.clip(ts, t0, t_end)),
-                                  dfx.SubSaveAt(t1=True),
-                                  dfx.SubSaveAt(t0=True, steps=True, fn=step_fn)])
-        sol = integrate(model.vector_field, y, ts, config, rtol=rtol, atol=atol,
-                        solver=solver, max_steps=max_steps, throw=False, adjoint=adj,
-                        event=event, saveat=saveat, jump_ts=jumps, t0=t0)
+        saveat = dfx.SaveAt(
+            subs=[
+                dfx.SubSaveAt(ts=jnp.clip(ts, t0, t_end)),
+                dfx.SubSaveAt(t1=True),
+                dfx.SubSaveAt(t0=True, steps=True, fn=step_fn),
+            ]
+        )
+        sol = integrate(
+            model.vector_field,
+            y,
+            ts,
+            config,
+            rtol=rtol,
+            atol=atol,
+            solver=solver,
+            max_steps=max_steps,
+            throw=False,
+            adjoint=adj,
+            event=event,
+            saveat=saveat,
+            jump_ts=jumps,
+            t0=t0,
+        )
         ys_grid, y_fin, (tm_steps, le_steps) = sol.ys
         t_stop = sol.ts[1][0]
         y_stop = jax.tree.map(lambda x: x[0], y_fin)
@@ -279,8 +335,9 @@ def deploy(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
             ins_times = jnp.where(hit_ins, ins_times.at[k].set(t_stop), ins_times)
         # end of a tension-controlled stage 1
         l_now = model.deployed_length(t_stop, y_stop, config)
-        cfg_stage = ChainConfig(config.first, config.satellite_mass, jnp.asarray(False),
-                                LawPhase(t_stop, l_now))
+        cfg_stage = ChainConfig(
+            config.first, config.satellite_mass, jnp.asarray(False), LawPhase(t_stop, l_now)
+        )
         y_next = _select(hit_ins, y_ins, y_stop)
         cfg_next = _select(hit_ins, cfg_ins, _select(hit_stage, cfg_stage, config))
         nsteps = nsteps + sol.num_steps
@@ -289,16 +346,42 @@ def deploy(model: BeadChain, y0: ChainState, ts: Float[Array, " times"], *,
 
     config0 = model.initial_config()
     nt = ts.shape[0]
-    out0 = (jax.tree.map(lambda x: jnp.broadcast_to(x, (nt,) + x.shape), y0),
-            jnp.full((nt,), config0.first), jnp.full((nt,), config0.satellite_mass),
-            jnp.full((nt,), config0.tension_control))
-    carry0 = (ts[0], y0, config0, out0, jnp.full((max(n - 2, 0),), jnp.inf),
-              jnp.asarray(jnp.inf), jnp.asarray(0.0), jnp.asarray(0), jnp.asarray(True))
+    out0 = (
+        jax.tree.map(lambda x: jnp.broadcast_to(x, (nt,) + x.shape), y0),
+        jnp.full((nt,), config0.first),
+        jnp.full((nt,), config0.satellite_mass),
+        jnp.full((nt,), config0.tension_control),
+    )
+    carry0 = (
+        ts[0],
+        y0,
+        config0,
+        out0,
+        jnp.full((max(n - 2, 0),), jnp.inf),
+        jnp.asarray(jnp.inf),
+        jnp.asarray(0.0),
+        jnp.asarray(0),
+        jnp.asarray(True),
+    )
     carry, _ = jax.lax.scan(piece, carry0, None, length=n_pieces)
     _, _, config, out, ins_times, tmin, lerr, nsteps, ok = carry
     if throw:
-        tmin = eqx.error_if(tmin, ~ok, "deploy: a solver piece failed (step budget or "
-                            "a non-finite state); pass throw=False to inspect.")
-    return ChainResult(ts=ts, states=out[0], first=out[1], satellite_mass=out[2],
-                       tension_control=out[3], phase=config.phase, insertion_times=ins_times,
-                       min_tension=tmin, max_length_error=lerr, num_steps=nsteps, success=ok)
+        tmin = eqx.error_if(
+            tmin,
+            ~ok,
+            "deploy: a solver piece failed (step budget or "
+            "a non-finite state); pass throw=False to inspect.",
+        )
+    return ChainResult(
+        ts=ts,
+        states=out[0],
+        first=out[1],
+        satellite_mass=out[2],
+        tension_control=out[3],
+        phase=config.phase,
+        insertion_times=ins_times,
+        min_tension=tmin,
+        max_length_error=lerr,
+        num_steps=nsteps,
+        success=ok,
+    )

@@ -75,15 +75,26 @@ def _one(model: BeadChain, t, y: ChainState, config: ChainConfig, frame: str):
     length = model.deployed_length(t, y, config)
     l_law = jnp.where(config.tension_control, length, model.law_length(t, config)[0])
     return dict(
-        x=rel[0], y=rel[1], z=rel[2], phi=jnp.arctan(rel[0] / rel[2]), d=d, density=rho,
+        x=rel[0],
+        y=rel[1],
+        z=rel[2],
+        phi=jnp.arctan(rel[0] / rel[2]),
+        d=d,
+        density=rho,
         tension_min=jnp.min(jnp.where(active, tension, jnp.inf)),
         tension_max=jnp.max(jnp.where(active, tension, -jnp.inf)),
-        tension_satellite=tension[first - 1], tension_capsule=tension[-1], length=length,
-        length_law=l_law, length_rate=rate, num_points=n - first + 1)
+        tension_satellite=tension[first - 1],
+        tension_capsule=tension[-1],
+        length=length,
+        length_law=l_law,
+        length_rate=rate,
+        num_points=n - first + 1,
+    )
 
 
-def chain_diagnostics(model: BeadChain, result: ChainResult, *, frame: str = "inertial"
-                      ) -> Diagnostics:
+def chain_diagnostics(
+    model: BeadChain, result: ChainResult, *, frame: str = "inertial"
+) -> Diagnostics:
     """Diagnostics of a :class:`ChainResult` at its output times.
 
     Args:
@@ -105,11 +116,13 @@ def chain_diagnostics(model: BeadChain, result: ChainResult, *, frame: str = "in
 @eqx.filter_jit
 def _diagnostics(model: BeadChain, result: ChainResult, frame: str) -> Diagnostics:
     # one compiled program (op-by-op evaluation of the vmapped tension solve is ~10x slower)
-    configs = ChainConfig(result.first, result.satellite_mass, result.tension_control,
-                          jax.tree.map(lambda x: jnp.broadcast_to(x, result.ts.shape),
-                                       result.phase))
-    out = jax.vmap(lambda t, y, c: _one(model, t, y, c, frame))(result.ts, result.states,
-                                                                configs)
+    configs = ChainConfig(
+        result.first,
+        result.satellite_mass,
+        result.tension_control,
+        jax.tree.map(lambda x: jnp.broadcast_to(x, result.ts.shape), result.phase),
+    )
+    out = jax.vmap(lambda t, y, c: _one(model, t, y, c, frame))(result.ts, result.states, configs)
     dens = out["density"]
     dmin = jnp.min(dens)
     ratio = jnp.where(dmin > 0, dens / jnp.where(dmin > 0, dmin, 1.0), 1.0)

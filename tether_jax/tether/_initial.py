@@ -60,9 +60,16 @@ class OrbitParams(eqx.Module):
         deg = math.pi / 180.0
         raan = self.node_longitude_deg * deg + earth_rotation_angle(self.epoch_j2000)
         w = self.arg_perigee_deg * deg
-        return kepler_to_rv(self.perigee_height, self.apogee_height,
-                            self.inclination_deg * deg, raan, w, -w, mu=mu,
-                            earth_radius=earth_radius)
+        return kepler_to_rv(
+            self.perigee_height,
+            self.apogee_height,
+            self.inclination_deg * deg,
+            raan,
+            w,
+            -w,
+            mu=mu,
+            earth_radius=earth_radius,
+        )
 
 
 def radial_chain(r1, v1, num_points: int, length) -> ChainState:

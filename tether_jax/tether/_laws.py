@@ -42,8 +42,9 @@ def _cruise(t, t1, l1, v1, w1, l4):
     s = t - t3
     in_cruise = t < t3
     in_brake = (t >= t3) & (t < t4)
-    l = jnp.where(in_cruise, l1 + v1 * (t - t1),
-                  jnp.where(in_brake, l3 + v1 * s + 0.5 * w1 * s * s, l4))
+    l = jnp.where(
+        in_cruise, l1 + v1 * (t - t1), jnp.where(in_brake, l3 + v1 * s + 0.5 * w1 * s * s, l4)
+    )
     ldot = jnp.where(in_cruise, v1, jnp.where(in_brake, v1 + w1 * s, 0.0))
     lddot = jnp.where(in_cruise, 0.0, jnp.where(in_brake, w1, 0.0))
     return l, ldot, lddot, l3, t3, t4
@@ -113,8 +114,7 @@ class KinematicLaw(AbstractDeploymentLaw):
     l4: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=31000.0)
 
     def __check_init__(self):
-        check_kinematic_consistency(self.l0, self.v0, self.w0, self.v1, self.w1, self.l2,
-                                    self.l4)
+        check_kinematic_consistency(self.l0, self.v0, self.w0, self.v1, self.w1, self.l2, self.l4)
 
     def initial_length(self):
         return self.l0
@@ -178,8 +178,10 @@ class TensionLaw(AbstractDeploymentLaw):
         l3 = _concrete(self.l4 + self.v1 * self.v1 / (2.0 * self.w1))
         l2 = _concrete(self.l2)
         if l3 is not None and l2 is not None and not l3 > l2:
-            raise ValueError(f"inconsistent law (23): l3 = l4 + v1^2/(2 w1) = {l3:g} m must "
-                             f"exceed l2 = {l2:g} m (increase l4 or |w1|)")
+            raise ValueError(
+                f"inconsistent law (23): l3 = l4 + v1^2/(2 w1) = {l3:g} m must "
+                f"exceed l2 = {l2:g} m (increase l4 or |w1|)"
+            )
 
     def initial_length(self):
         return self.l0
@@ -283,15 +285,18 @@ def check_kinematic_consistency(l0, v0, w0, v1, w1, l2, l4) -> None:
         raise ValueError("w0 must be nonzero: stage 1 must take a positive time t1")
     t1 = (v1 - v0) / w0
     if not t1 > 0:
-        raise ValueError(f"inconsistent law (23): t1 = (v1 - v0)/w0 = {t1:g} s must be > 0 "
-                         f"(w0 = {w0:g} must have the sign of v1 - v0 = {v1 - v0:g})")
+        raise ValueError(
+            f"inconsistent law (23): t1 = (v1 - v0)/w0 = {t1:g} s must be > 0 "
+            f"(w0 = {w0:g} must have the sign of v1 - v0 = {v1 - v0:g})"
+        )
     if v0 + w0 * t1 < 0 or min(v0, v1) < 0:
         raise ValueError(f"v0 must be >= 0 (the tether cannot reel in), got {v0:g}")
     l1 = l0 + v0 * t1 + 0.5 * w0 * t1 * t1
     if not l2 > l1:
-        raise ValueError(f"inconsistent law (23): l2 = {l2:g} m must exceed l1 = l(t1) = "
-                         f"{l1:g} m")
+        raise ValueError(f"inconsistent law (23): l2 = {l2:g} m must exceed l1 = l(t1) = {l1:g} m")
     l3 = l4 + v1 * v1 / (2.0 * w1)
     if not l3 > l2:
-        raise ValueError(f"inconsistent law (23): l3 = l4 + v1^2/(2 w1) = {l3:g} m must "
-                         f"exceed l2 = {l2:g} m (increase l4 or |w1|)")
+        raise ValueError(
+            f"inconsistent law (23): l3 = l4 + v1^2/(2 w1) = {l3:g} m must "
+            f"exceed l2 = {l2:g} m (increase l4 or |w1|)"
+        )

@@ -26,8 +26,9 @@ def _mu_radius(environment: TetherEnvironment):
     return mu, radius
 
 
-def default_environment(orbit: OrbitParams | None = None, gravity=None, atmosphere=None
-                        ) -> TetherEnvironment:
+def default_environment(
+    orbit: OrbitParams | None = None, gravity=None, atmosphere=None
+) -> TetherEnvironment:
     """A :class:`TetherEnvironment` at the orbit's epoch (point-mass gravity, no air
     unless given)."""
     orbit = OrbitParams() if orbit is None else orbit
@@ -52,11 +53,17 @@ def paper_law(scenario: str, *, mean_motion=None, **overrides) -> AbstractDeploy
     raise ValueError(f"`scenario` must be one of {SCENARIOS}, got {scenario!r}.")
 
 
-def paper_deployment(scenario: str = "1", n_max: int = 2, *, system: TetherSystem | None = None,
-                     orbit: OrbitParams | None = None,
-                     environment: TetherEnvironment | None = None,
-                     law: AbstractDeploymentLaw | None = None, alpha_deg=120.0,
-                     baumgarte_rate=0.0) -> tuple[BeadChain, ChainState]:
+def paper_deployment(
+    scenario: str = "1",
+    n_max: int = 2,
+    *,
+    system: TetherSystem | None = None,
+    orbit: OrbitParams | None = None,
+    environment: TetherEnvironment | None = None,
+    law: AbstractDeploymentLaw | None = None,
+    alpha_deg=120.0,
+    baumgarte_rate=0.0,
+) -> tuple[BeadChain, ChainState]:
     """Model and initial slots of a deployment of Sec. 3 (``n_max = 2``) or Sec. 5.
 
     Scenarios 1 and 2 start from (22) (``l0``, the law's initial rate, angle ``alpha``);
@@ -97,8 +104,10 @@ def paper_deployment(scenario: str = "1", n_max: int = 2, *, system: TetherSyste
             x0f, af = 0.0, 1.0
         if n_max > 2:
             if not x0f < af:
-                raise ValueError(f"n_max = {n_max} too large for the family: the bead spacing "
-                                 f"a + lambda = {af:.1f} m must exceed |x0| = {x0f:.1f} m")
+                raise ValueError(
+                    f"n_max = {n_max} too large for the family: the bead spacing "
+                    f"a + lambda = {af:.1f} m must exceed |x0| = {x0f:.1f} m"
+                )
         r2, v2 = family_capsule(r1, v1, x0, law.v0, law.mean_motion)
     else:
         r2, v2 = pushed_capsule(r1, v1, law.initial_length(), law.initial_rate(), alpha_deg)
@@ -106,10 +115,14 @@ def paper_deployment(scenario: str = "1", n_max: int = 2, *, system: TetherSyste
     return model, deployment_start(r1, v1, r2, v2, n_max)
 
 
-def paper_deployed(num_points: int = 40, *, system: TetherSystem | None = None,
-                   orbit: OrbitParams | None = None,
-                   environment: TetherEnvironment | None = None,
-                   baumgarte_rate=0.0) -> tuple[BeadChain, ChainState]:
+def paper_deployed(
+    num_points: int = 40,
+    *,
+    system: TetherSystem | None = None,
+    orbit: OrbitParams | None = None,
+    environment: TetherEnvironment | None = None,
+    baumgarte_rate=0.0,
+) -> tuple[BeadChain, ChainState]:
     """The deployed chain of Sec. 4 (N = 2: the massless-tether case (18) of Sec. 3).
 
     Radial initial condition with the stretching-rate corrections dv_i; fixed lengths

@@ -64,4 +64,4 @@ def solve_tridiagonal(
 def tridiagonal_to_dense(lower, diag, upper):
     """The dense ``(n, n)`` matrix of the tridiagonal bands (for tests and small checks)."""
     n = diag.shape[0]
-    return (jnp.diag(diag) + jnp.diag(lower[1:], -1) + jnp.diag(upper[: n - 1], 1))
+    return jnp.diag(diag) + jnp.diag(lower[1:], -1) + jnp.diag(upper[: n - 1], 1)

@@ -42,14 +42,18 @@ class TwoBodyTether(eqx.Module):
         if self.law is None:
             l, ld, ldd = self.length, 0.0, 0.0
         else:
-            l, ld, ldd = self.law.profile(t, phase if phase is not None
-                                          else self.law.initial_phase())
+            l, ld, ldd = self.law.profile(
+                t, phase if phase is not None else self.law.initial_phase()
+            )
         w = self._w(t, y)
         dr = y.position[0] - y.position[1]
         dv = y.velocity[0] - y.velocity[1]
         m = self.satellite_mass * self.capsule_mass / (self.satellite_mass + self.capsule_mass)
-        return m * (jnp.dot(dr, w[0] - w[1]) + jnp.dot(dv, dv) - l * ldd - ld * ld) / \
-            jnp.linalg.norm(dr)
+        return (
+            m
+            * (jnp.dot(dr, w[0] - w[1]) + jnp.dot(dv, dv) - l * ldd - ld * ld)
+            / jnp.linalg.norm(dr)
+        )
 
     def vector_field(self, t, y: ChainState, args=None) -> ChainState:
         """``d/dt (r, v)`` of (15)."""

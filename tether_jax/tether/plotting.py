@@ -26,8 +26,9 @@ def plot_diagnostics(diag: Diagnostics, title: str = ""):
 
     t = np.asarray(diag.t)
     fig, ax = plt.subplots(4, 2, figsize=(11, 10), sharex=True)
-    for k, (name, lab) in enumerate([("x", "x [m]"), ("y", "y [m]"), ("z", "z [m]"),
-                                     ("density_ratio", "K")]):
+    for k, (name, lab) in enumerate(
+        [("x", "x [m]"), ("y", "y [m]"), ("z", "z [m]"), ("density_ratio", "K")]
+    ):
         ax[k, 0].plot(t, np.asarray(getattr(diag, name)), lw=0.8)
         ax[k, 0].set_ylabel(lab)
     ax[0, 1].plot(t, np.degrees(np.asarray(diag.phi)), lw=0.8)
