@@ -42,7 +42,7 @@ def test_tension_of_straight_tow_is_thrust_share():
     # steady straight tow: the tether accelerates debris + fuel, T = F (m2 + m3) / M
     for name in ("paper", "exact"):
         m = tj.tow.make_model(CASE1, name)
-        T = jax.jit(m.tension)(jnp.zeros(3), jnp.zeros(3))
+        T = eqx.filter_jit(lambda m, q, qd: m.tension(q, qd))(m, jnp.zeros(3), jnp.zeros(3))
         assert np.isclose(T, 2.0 * 3500.0 / 3700.0, rtol=1e-9)
 
 
@@ -191,8 +191,7 @@ def test_jit_vmap_and_no_recompilation():
 def test_grad_matches_central_difference():
     def loss(F):
         p = eqx.tree_at(lambda p: p.F, CASE1, F)
-        # Tsit5: a smaller reverse-mode program to compile than the default Dopri8
-        return tj.tow.simulate(p, Q0, t_end=300.0, n_out=3, solver="tsit5").q[-1, 1]
+        return tj.tow.simulate(p, Q0, t_end=300.0, n_out=3, rtol=1e-10, atol=1e-11).q[-1, 1]
 
     F0, h = 2.0, 1e-4
     g = jax.grad(loss)(jnp.asarray(F0))
