@@ -8,6 +8,7 @@ bead insertion. Writes ``deploy.json``, ``summary.json`` and figures to ``--out`
 
     python experiments/design_deploy.py [--out out/design_deploy] [--steps 60]
         [--n-max 10] [--grid-points 3]
+    python experiments/design_deploy.py --gradient-study [--out DIR]   # AD vs FD over rtol, h
 """
 
 import argparse
@@ -17,12 +18,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import equinox as eqx
 import jax.numpy as jnp
 import matplotlib.pyplot as plt
 
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.design import DeployDesignProblem, deploy_report
+from tether_jax.design.deploy import _run_n
 from tether_jax.design.plotting import plot_deploy_runs, plot_grid, plot_history
 
 
@@ -40,6 +41,32 @@ def _jsonable(obj):
     return obj
 
 
+def gradient_study(out: Path, rtols=(1e-9, 1e-11), rel_steps=(1e-3, 1e-4, 1e-5, 1e-6)):
+    """Autodiff vs central differences of (objective, constraint) at the paper's law for
+    several tolerances and FD steps (the test's configuration: window 600 s, 40 + 20
+    saves). Converged FD (error flat in h, shrinking with rtol) separates a wrong gradient
+    from FD noise (error growing as h shrinks)."""
+    import numpy as np
+
+    from tether_jax.design import check_design_gradient, paper_deploy_design
+
+    x = jnp.asarray(paper_deploy_design())
+    rows = []
+    for rtol in rtols:
+        prob = DeployDesignProblem(window=600.0, n_deploy=40, n_post=20, rtol=rtol,
+                                   atol=10 * rtol)
+        for h in rel_steps:  # the compiled programs are reused across h
+            gc = check_design_gradient(prob, x, rel_step=h)
+            ad, fd = gc["autodiff"], gc["finite_difference"]
+            per = np.abs(ad - fd) / np.max(np.abs(fd), axis=1, keepdims=True)
+            rows.append({"rtol": rtol, "rel_step": h, "autodiff": ad, "finite_difference": fd,
+                         "objective_rel_error_per_component": per[0],
+                         "constraint_rel_error": float(np.max(per[1]))})
+            print(f"rtol {rtol:g} h {h:g}: objective {np.array2string(per[0], precision=2)}, "
+                  f"constraint {np.max(per[1]):.2e}", flush=True)
+    (out / "gradient_study.json").write_text(json.dumps(_jsonable(rows), indent=1))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/design_deploy")
@@ -48,9 +75,14 @@ def main(argv=None):
     ap.add_argument("--grid-points", type=int, default=3)
     ap.add_argument("--min-tension", type=float, default=0.02)
     ap.add_argument("--window", type=float, default=5400.0)
+    ap.add_argument("--gradient-study", action="store_true",
+                    help="only the AD-vs-FD study over rtol and FD step (gradient_study.json)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.gradient_study:
+        gradient_study(out)
+        return
     rep = deploy_report(steps=args.steps, min_tension=args.min_tension, window=args.window,
                         grid_points=args.grid_points, verify_n_max=args.n_max)
     (out / "deploy.json").write_text(json.dumps(_jsonable(rep), indent=1))
@@ -59,7 +91,7 @@ def main(argv=None):
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
     prob = DeployDesignProblem(min_tension=args.min_tension, window=args.window)
-    run = eqx.filter_jit(lambda p, x, n: p.run(x, n))
+    run = _run_n  # the programs deploy_report compiled
     runs = {}
     for name in ("baseline", "optimum"):
         for n in (2, args.n_max):

@@ -38,7 +38,8 @@ def test_tiny_deploy_run_writes_outputs(tmp_path, capsys):
                  "--verify-n-max", "0", "--window", "600", "--out", str(out), "--json"])
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
-    assert summary["grid"]["members"] == 16 and summary["gradient_check_max_rel_error"] is None
+    # 2 points per axis plus the centre itself: 3 values on each of the 4 axes
+    assert summary["grid"]["members"] == 3**4 and summary["gradient_check_max_rel_error"] is None
     hist = json.loads((out / "history.json").read_text())
     assert len(hist["objective"]) == 3 and len(hist["x"][0]) == 4
     opt = json.loads((out / "optimum.json").read_text())

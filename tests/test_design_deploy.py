@@ -7,11 +7,10 @@ import pytest
 
 from tether_jax.design import (
     DeployDesignProblem,
-    check_gradient,
+    check_design_gradient,
     default_deploy_box,
     design_from_law,
     law_from_design,
-    objective_and_constraints,
     paper_deploy_design,
 )
 from tether_jax.tether import KinematicLaw, check_kinematic_consistency
@@ -42,15 +41,17 @@ def test_every_design_in_the_box_satisfies_23():
 
 
 def test_deploy_gradient_matches_central_differences():
-    # short post-deployment window and coarse grid: the same program as the design
-    prob = DeployDesignProblem(window=600.0, n_deploy=40, n_post=20, rtol=1e-9, atol=1e-8)
-    gc = check_gradient(lambda x: objective_and_constraints(prob, x),
-                        jnp.asarray(paper_deploy_design()), rel_step=1e-5)
-    # Measured: constraint 6e-6; objective 4.5e-2 (a residual, not understood yet: see
-    # docs/design.md). The paper's sharp-switch law gave 1.1 (113 %), which this catches.
-    assert gc["rel_error"][1] < 1e-4, gc
-    assert gc["rel_error"][0] < 0.1, gc
-    assert np.all(np.isfinite(gc["autodiff"]))
+    # short post-deployment window and coarse grid: the same program as the design.
+    # rtol 1e-11 so that the central differences converge: with adaptive steps the
+    # objective is smooth only to ~5e-6 relative at rtol 1e-9 (step-size jitter), which at
+    # h = 1e-5 |x| gave the 4.5-29 % "error" of the first version (docs/design.md).
+    # Measured at rtol 1e-11, h = 1e-4 |x|: objective 7.0e-5, constraint 4.2e-7.
+    prob = DeployDesignProblem(window=600.0, n_deploy=40, n_post=20, rtol=1e-11, atol=1e-10)
+    gc = check_design_gradient(prob, jnp.asarray(paper_deploy_design()), rel_step=1e-4)
+    # the paper's sharp-switch law gave 1.1 (113 %) on the objective
+    assert gc["rel_error"][1] < 1e-5, gc
+    assert gc["rel_error"][0] < 1e-3, gc
+    assert np.all(np.isfinite(gc["autodiff"])) and np.all(np.abs(gc["autodiff"][0]) > 0)
 
 
 def test_problem_validates_its_settings():

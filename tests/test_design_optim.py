@@ -10,7 +10,9 @@ from jaxtyping import Array
 from tether_jax.design import (
     Box,
     Evaluation,
+    check_design_gradient,
     check_gradient,
+    evaluate_with_jacobian,
     grid_search,
     optimise,
     soft_min,
@@ -54,6 +56,18 @@ def test_check_gradient_detects_right_and_wrong_gradients():
     # a function whose autodiff gradient is wrong (stop_gradient) is caught
     bad = lambda x: x[0] ** 2 + jax.lax.stop_gradient(x[1] ** 2)
     assert check_gradient(bad, jnp.array([0.5, 2.0]))["max_rel_error"] > 0.5
+
+
+def test_design_gradient_uses_the_optimiser_jacobian():
+    prob = Quadratic(jnp.array([2.0, 1.0]))
+    x = jnp.array([0.3, -0.4])
+    ev, jac = evaluate_with_jacobian(prob, x)
+    # d/dx of (sum (x - t)^2, x0 + x1 - 1)
+    np.testing.assert_allclose(jac, [[2 * (0.3 - 2.0), 2 * (-0.4 - 1.0)], [1.0, 1.0]],
+                               rtol=1e-12)
+    assert float(ev.objective) == pytest.approx((0.3 - 2.0) ** 2 + (-0.4 - 1.0) ** 2)
+    gc = check_design_gradient(prob, x)
+    assert gc["max_rel_error"] < 1e-8 and gc["autodiff"].shape == (2, 2)
 
 
 def test_augmented_lagrangian_finds_the_kkt_point():

@@ -35,6 +35,9 @@ def register(subparsers) -> None:
     p.add_argument("--grid-half-width", type=finite_float("--grid-half-width", 0.0, 1.0,
                                                           lo_open=True), default=0.05,
                    help="grid half-width as a fraction of each bound range (default 0.05)")
+    p.add_argument("--grid-vmap", action="store_true",
+                   help="evaluate the grid with one vmapped program (an extra compilation; "
+                        "default: one by one with the already compiled single-design program)")
     p.add_argument("--no-check", action="store_true",
                    help="skip the finite-difference gradient check")
     p.add_argument("--horizon", type=finite_float("--horizon", 0.0, lo_open=True),
@@ -129,28 +132,35 @@ def run_optimise(args) -> int:
                                 seed=args.seed, min_tension=T_min, horizon=args.horizon,
                                 learning_rate=args.learning_rate or 0.1,
                                 grid_points=args.grid_points,
-                                grid_half_width=args.grid_half_width, check=not args.no_check)
+                                grid_half_width=args.grid_half_width, check=not args.no_check,
+                                grid_vmap=args.grid_vmap, keep_runs=True)
+        fine_runs = rep.pop("runs")
         runs = {}
-        if args.out:
+        if args.out and not args.robust:
+            runs = fine_runs  # nominal fuel, 10x denser saves: no extra compilation
+        elif args.out:
             prob = design.TowDesignProblem(min_tension=T_min, horizon=args.horizon)
             run = eqx.filter_jit(lambda p, x: p.run(x))
             for name in ("baseline", "optimum"):
                 runs[name] = run(prob, jnp.asarray(rep[name]["x"]))
     else:
+        from ..design.deploy import _run_n
+
         T_min = 0.02 if args.min_tension is None else args.min_tension
         rep = design.deploy_report(steps=args.steps or 60, min_tension=T_min,
                                    window=args.window, learning_rate=args.learning_rate or 0.05,
                                    grid_points=args.grid_points,
                                    grid_half_width=args.grid_half_width,
-                                   verify_n_max=args.verify_n_max, check=not args.no_check)
+                                   verify_n_max=args.verify_n_max, check=not args.no_check,
+                                   grid_vmap=args.grid_vmap)
         runs = {}
         if args.out:
+            # the programs deploy_report compiled (two-body and N-mass runs) are reused
             prob = design.DeployDesignProblem(min_tension=T_min, window=args.window)
-            run = eqx.filter_jit(lambda p, x, n: p.run(x, n))
             for name in ("baseline", "optimum"):
-                runs[f"{name} (2-body)"] = run(prob, jnp.asarray(rep[name]["x"]), 2)
+                runs[f"{name} (2-body)"] = _run_n(prob, jnp.asarray(rep[name]["x"]), 2)
             if args.verify_n_max:
-                runs[f"optimum (N = {args.verify_n_max})"] = run(
+                runs[f"optimum (N = {args.verify_n_max})"] = _run_n(
                     prob, jnp.asarray(rep["optimum"]["x"]), args.verify_n_max)
     summary = _summary(rep)
     if args.out:

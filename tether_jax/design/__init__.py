@@ -8,17 +8,20 @@
   the two-body model, verified on the N-mass chain with bead insertion.
 
 Shared machinery: :class:`Box` (bounds by reparametrisation), :func:`soft_min`,
-:func:`optimise` (one ``eqx.filter_jit`` per optax step), :func:`check_gradient` (central
-finite differences), :func:`grid_search` (vmapped grid around an optimum) and
+:func:`optimise` (compiled value-and-Jacobian plus a small optax step),
+:func:`check_gradient` and :func:`check_design_gradient` (central finite differences),
+:func:`grid_search` (grid around an optimum, vmapped or sequential) and
 :func:`design_report`. See ``docs/design.md``.
 """
 
 from ._optim import Box as Box
 from ._optim import Evaluation as Evaluation
 from ._optim import OptimisationResult as OptimisationResult
+from ._optim import check_design_gradient as check_design_gradient
 from ._optim import check_gradient as check_gradient
 from ._optim import design_report as design_report
 from ._optim import evaluate_design as evaluate_design
+from ._optim import evaluate_with_jacobian as evaluate_with_jacobian
 from ._optim import grid_search as grid_search
 from ._optim import objective_and_constraints as objective_and_constraints
 from ._optim import optimise as optimise

@@ -111,17 +111,35 @@ class _ALState(eqx.Module):
     count: Any
 
 
-def _merit(z, box, evaluate, scale, al: _ALState):
-    ev = evaluate(box.to_physical(z))
-    mu, lam = al.penalty, al.multipliers
-    shifted = jnp.maximum(0.0, lam / mu + ev.constraints)
-    aug = 0.5 * mu * jnp.sum(shifted**2 - (lam / mu) ** 2)
-    return ev.objective / scale + aug, ev
+def _as_vector(ev: Evaluation) -> Float[Array, " outputs"]:
+    return jnp.concatenate([ev.objective[None], ev.constraints])
 
 
 @eqx.filter_jit
-def _step(z, opt_state, al: _ALState, box, evaluate, scale, optimiser, update_every):
-    (merit, ev), grad = jax.value_and_grad(_merit, has_aux=True)(z, box, evaluate, scale, al)
+def evaluate_with_jacobian(evaluate, x: Float[Array, " vars"]):
+    """``(evaluate(x), J)`` with ``J = d(objective, *constraints)/dx`` of shape
+    ``(1 + constraints, vars)`` by ``jax.jacrev``: one compiled program, shared by the
+    optimiser steps and the gradient check (so the check tests what the optimiser uses)."""
+
+    def f(x):
+        ev = evaluate(x)
+        return _as_vector(ev), ev
+
+    jac, ev = jax.jacrev(f, has_aux=True)(x)
+    return ev, jac
+
+
+@eqx.filter_jit
+def _update(z, ev: Evaluation, jac, opt_state, al: _ALState, box, scale, optimiser,
+            update_every):
+    """The augmented-Lagrangian merit, its gradient in ``z`` (chain rule through
+    ``box.to_physical``), the optax update and the multiplier update."""
+    mu, lam = al.penalty, al.multipliers
+    shifted = jnp.maximum(0.0, lam / mu + ev.constraints)
+    merit = ev.objective / scale + 0.5 * mu * jnp.sum(shifted**2 - (lam / mu) ** 2)
+    dmerit_dx = jac[0] / scale + (mu * shifted) @ jac[1:]
+    _, pullback = jax.vjp(box.to_physical, z)
+    (grad,) = pullback(dmerit_dx)
     grad = jnp.where(jnp.isfinite(grad), grad, 0.0)
     updates, opt_state = optimiser.update(grad, opt_state, z)
     z_new = optax.apply_updates(z, updates)
@@ -174,7 +192,10 @@ def optimise(
     Augmented Lagrangian (Powell-Hestenes-Rockafellar form for inequalities):
     ``J(x)/s + mu/2 sum(max(0, lam/mu + g)^2 - (lam/mu)^2)`` minimised by Adam over the
     unconstrained ``z`` of ``box``; the multipliers are updated ``lam <- max(0, lam + mu
-    g)`` every ``update_every`` steps. One compiled step does all of it.
+    g)`` every ``update_every`` steps. Each step runs two compiled programs:
+    :func:`evaluate_with_jacobian` (the solve and ``jacrev`` of objective and constraints,
+    the same program the gradient check of :func:`design_report` uses) and a small one
+    (merit, chain rule through the bounds, optax and multiplier updates).
 
     Args:
         evaluate: design ``x`` (physical units, inside ``box``) -> :class:`Evaluation`;
@@ -210,8 +231,9 @@ def optimise(
     rows: list[dict] = []
     for k in range(steps):
         x_k = np.asarray(box.to_physical(z))
-        z, opt_state, al, info = _step(z, opt_state, al, box, evaluate, scale, optimiser,
-                                       update_every)
+        ev, jac = evaluate_with_jacobian(evaluate, jnp.asarray(x_k))
+        z, opt_state, al, info = _update(z, ev, jac, opt_state, al, box, scale, optimiser,
+                                         update_every)
         info = {key: np.asarray(v) for key, v in info.items()} | {"x": x_k}
         rows.append(info)
         if callback is not None:
@@ -274,6 +296,30 @@ def check_gradient(
             "max_rel_error": float(np.max(err))}
 
 
+def check_design_gradient(
+    problem: Callable[[Float[Array, " vars"]], Evaluation],
+    x: Float[Array, " vars"],
+    rel_step: float = 1e-4,
+) -> dict[str, Any]:
+    """:func:`check_gradient` of ``(objective, *constraints)`` of ``problem`` through the
+    compiled programs the optimiser itself uses (:func:`evaluate_with_jacobian` for the
+    autodiff Jacobian, :func:`evaluate_design` for the central differences), so the check
+    adds no compilation and tests exactly the gradient that drives the optimisation."""
+    x = jnp.asarray(x, float)
+    _, ad = evaluate_with_jacobian(problem, x)
+    ad = np.asarray(ad)
+    fd = np.zeros_like(ad)
+    for i in range(x.shape[0]):
+        h = rel_step * max(abs(float(x[i])), 1e-3)
+        e = jnp.zeros_like(x).at[i].set(h)
+        plus = np.asarray(_as_vector(evaluate_design(problem, x + e)))
+        minus = np.asarray(_as_vector(evaluate_design(problem, x - e)))
+        fd[:, i] = (plus - minus) / (2.0 * h)
+    err = np.max(np.abs(ad - fd), axis=1) / np.maximum(np.max(np.abs(fd), axis=1), 1e-300)
+    return {"autodiff": ad, "finite_difference": fd, "rel_error": err,
+            "max_rel_error": float(np.max(err)), "rel_step": rel_step}
+
+
 def objective_and_constraints(problem, x) -> Float[Array, " outputs"]:
     """``(objective, *constraints)`` of ``problem(x)`` as one vector (one solve)."""
     e = problem(x)
@@ -294,6 +340,7 @@ def design_report(
     grid_half_width: float = 0.05,
     check: bool = True,
     rel_step: float = 1e-4,
+    grid_vmap: bool = True,
     callback: Callable[[int, dict], None] | None = None,
 ) -> dict[str, Any]:
     """The full record of one design optimisation.
@@ -317,12 +364,12 @@ def design_report(
 
     gc = None
     if check:
-        gc = check_gradient(lambda x: objective_and_constraints(problem, x), x0, rel_step)
+        gc = check_design_gradient(problem, x0, rel_step)
     res = optimise(problem, box, x0, steps=steps, learning_rate=learning_rate,
                    penalty=penalty, update_every=update_every, callback=callback)
     base, start, opt = ev(baseline), ev(x0), ev(res.x_best)
     grid = grid_search(problem, box, res.x_best, half_width=grid_half_width,
-                       points=grid_points)
+                       points=grid_points, vmap=grid_vmap)
     return {"names": box.names, "bounds": {"lower": np.asarray(box.lower),
                                            "upper": np.asarray(box.upper)},
             "baseline": base, "start": start, "optimum": opt | {"step": res.best_step},
@@ -339,8 +386,13 @@ def grid_search(
     points: int = 5,
     chunk: int = 256,
     feasibility_tol: float = 0.0,
+    vmap: bool = True,
 ) -> dict[str, Any]:
     """Evaluate the design on a product grid around ``centre`` (vmapped, chunked).
+
+    With ``vmap=False`` the members are evaluated one by one with the already compiled
+    single-design program (:func:`evaluate_design`): no extra compilation, which on a few
+    CPU cores beats the vmapped program for grids of up to a few hundred members.
 
     Each axis holds ``points`` values ``centre_i + w_i (upper_i - lower_i) * linspace(-1,
     1)`` clipped into the bounds (``w_i = half_width``, a fraction of the bound range).
@@ -364,7 +416,14 @@ def grid_search(
         axes[name] = np.unique(np.append(vals, centre[i]))
     cols = product_grid(axes)
     X = np.stack([np.asarray(cols[k]) for k in box.names], axis=1)
-    run = lambda X: _evaluate_batch(evaluate, X)
+    if vmap:
+        run = lambda X: _evaluate_batch(evaluate, X)
+    else:
+        def run(X):
+            evs = [evaluate_design(evaluate, x) for x in X]
+            return Evaluation(jnp.stack([e.objective for e in evs]),
+                              jnp.stack([e.constraints for e in evs]),
+                              jnp.stack([e.success for e in evs]))
     objs, cons, oks = [], [], []
     for s in range(0, X.shape[0], chunk):
         part = X[s : s + chunk]

@@ -271,11 +271,6 @@ def _run_n(problem: DeployDesignProblem, x, n_max: int) -> DeployRun:
     return problem.run(x, n_max)
 
 
-@eqx.filter_jit
-def _run(problem: DeployDesignProblem, x) -> DeployRun:
-    return problem.run(x)
-
-
 def deploy_report(
     *,
     steps: int = 60,
@@ -287,6 +282,8 @@ def deploy_report(
     verify_n_max: int = 10,
     check: bool = True,
     x0=None,
+    grid_vmap: bool = False,
+    rel_step: float = 1e-3,
     callback=None,
 ) -> dict:
     """Optimise the scenario-1 law on the two-body model and record everything.
@@ -295,7 +292,11 @@ def deploy_report(
     ``x0`` is given. Extras: ``laws`` (v0, w0, v1, w1 and the stage times of the baseline
     and the optimum), ``two_body`` (:func:`deployment_summary` of both) and, when
     ``verify_n_max >= 3``, ``n_mass`` (the same on the ``verify_n_max``-point chain with
-    bead insertion) and ``with_drag`` (two-body, the atmosphere on).
+    bead insertion) and ``with_drag`` (two-body, the atmosphere on). ``grid_vmap``: as
+    :func:`tether_jax.design.grid_search` (default: sequential, no extra compilation).
+    ``rel_step``: finite-difference step of the gradient check (relative). With adaptive
+    steps the objective is smooth only to about ``1e-5`` relative at rtol 1e-8 (step-size
+    jitter), so smaller steps measure that noise, not the gradient (docs/design.md).
 
     Returns:
         a JSON-able dict (NumPy arrays) with the problem settings under ``"problem"``.
@@ -308,7 +309,7 @@ def deploy_report(
     problem = DeployDesignProblem(min_tension=min_tension, window=window)
     rep = design_report(problem, box, x0, base, steps=steps, learning_rate=learning_rate,
                         grid_points=grid_points, grid_half_width=grid_half_width, check=check,
-                        callback=callback)
+                        grid_vmap=grid_vmap, rel_step=rel_step, callback=callback)
     rep["laws"], rep["two_body"], rep["n_mass"], rep["with_drag"] = {}, {}, {}, {}
     drag_problem = DeployDesignProblem(min_tension=min_tension, window=window,
                                        environment=design_environment(drag=True))
@@ -318,8 +319,8 @@ def deploy_report(
         rep["laws"][name] = {k: float(getattr(law, k)) for k in ("v0", "w0", "v1", "w1", "l0",
                                                                  "l2", "l4")}
         rep["laws"][name]["stage_times_s"] = np.asarray(law.stage_times(law.initial_phase()))
-        rep["two_body"][name] = deployment_summary(_run(problem, x))
-        rep["with_drag"][name] = deployment_summary(_run(drag_problem, x))
+        rep["two_body"][name] = deployment_summary(_run_n(problem, x, 2))
+        rep["with_drag"][name] = deployment_summary(_run_n(drag_problem, x, 2))
         if verify_n_max >= 3:
             rep["n_mass"][name] = verify_deployment(problem, x, verify_n_max)
     rep["problem"] = {"objective": "time-mean of phi^2 over [t4, t4 + window] [rad^2]",

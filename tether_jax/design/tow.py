@@ -279,6 +279,8 @@ def tow_report(
     check: bool = True,
     x0=None,
     compare: dict | None = None,
+    grid_vmap: bool = False,
+    keep_runs: bool = False,
     callback=None,
 ) -> dict:
     """Optimise the tow design and record everything (see :func:`design_report`).
@@ -290,10 +292,14 @@ def tow_report(
     robust design, ``validation``: the nominal-problem objective and the mean and worst
     objective / minimum tension over ``validation_members`` fresh fuel masses, for the
     baseline, the start, the optimum and the designs in ``compare`` (``{name: x}``),
-    see :func:`fuel_statistics`.
+    see :func:`fuel_statistics`. ``grid_vmap``: as :func:`tether_jax.design.grid_search`
+    (default: sequential, no extra compilation).
+    ``keep_runs``: also return ``"runs"``, ``{"baseline": TowRun, "optimum": TowRun}`` of
+    the first fuel member on the fine grid (not JSON-able; pop it before writing).
 
     Returns:
-        a JSON-able dict (NumPy arrays) with the problem settings under ``"problem"``.
+        a dict (NumPy arrays, JSON-able except ``"runs"``) with the problem settings under
+        ``"problem"``.
     """
     import jax.random as jr
 
@@ -307,15 +313,19 @@ def tow_report(
                                n_out=n_out)
     rep = design_report(problem, box, x0, paper_tow_design(), steps=steps,
                         learning_rate=learning_rate, grid_points=grid_points,
-                        grid_half_width=grid_half_width, check=check, callback=callback)
+                        grid_half_width=grid_half_width, check=check, grid_vmap=grid_vmap,
+                        callback=callback)
     fine = TowDesignProblem(fuel_masses=problem.fuel_masses, min_tension=min_tension,
                             horizon=horizon, n_out=10 * (n_out - 1) + 1)
-    rep["fine_check"] = {}
+    rep["fine_check"], runs = {}, {}
     for name in ("baseline", "optimum"):
         r = _batch_runs(fine, jnp.asarray(rep[name]["x"]))
         obj = jnp.mean(jax.vmap(oscillation_measure)(r.ts, r.q))
         rep["fine_check"][name] = {"min_tension": float(jnp.min(r.tension)),
                                    "objective": float(obj)}
+        runs[name] = jax.tree.map(lambda a: a[0], r)
+    if keep_runs:
+        rep["runs"] = runs
     rep["problem"] = {"objective": "time-mean of theta^2 + alpha^2 + phi^2 [rad^2]",
                       "horizon_s": horizon, "n_out": n_out, "min_tension_N": min_tension,
                       "angles0_rad": list(INITIAL_ANGLES), "model": problem.model,
