@@ -68,8 +68,11 @@ def main(argv=None):
     q0 = jnp.asarray(Q0)
     ref, _ = _single(p, q0, 1e-14, 1e-15)
     ref = np.asarray(ref)
-    out: dict = {"case": "l1=30 m, F=2 N, theta0=0.1, alpha0=0.3, 3000 s", "target": a.target,
-                 "device": jax.devices()[0].device_kind}
+    out: dict = {
+        "case": "l1=30 m, F=2 N, theta0=0.1, alpha0=0.3, 3000 s",
+        "target": a.target,
+        "device": jax.devices()[0].device_kind,
+    }
 
     # --- JAX, single trajectory: ladder of tolerances -----------------------------
     ladder = []
@@ -78,12 +81,24 @@ def main(argv=None):
         y, steps = jax.block_until_ready(_single(p, q0, rtol, rtol * 1e-1))
         first = time.perf_counter() - t
         wall = _median_time(lambda r=rtol: _single(p, q0, r, r * 1e-1), a.repeats)
-        ladder.append(dict(rtol=rtol, first_call_s=first, wall_s=wall, steps=int(steps),
-                           final_error=float(np.max(np.abs(np.asarray(y) - ref)))))
+        ladder.append(
+            dict(
+                rtol=rtol,
+                first_call_s=first,
+                wall_s=wall,
+                steps=int(steps),
+                final_error=float(np.max(np.abs(np.asarray(y) - ref))),
+            )
+        )
     pick = next((x for x in ladder if x["final_error"] <= a.target), ladder[-1])
-    out |= {"rtol": pick["rtol"], "single_ms": 1e3 * pick["wall_s"], "compile_s":
-            pick["first_call_s"] - pick["wall_s"], "final_error": pick["final_error"],
-            "steps": pick["steps"], "jax_ladder": ladder}
+    out |= {
+        "rtol": pick["rtol"],
+        "single_ms": 1e3 * pick["wall_s"],
+        "compile_s": pick["first_call_s"] - pick["wall_s"],
+        "final_error": pick["final_error"],
+        "steps": pick["steps"],
+        "jax_ladder": ladder,
+    }
 
     # --- JAX, vmapped batch --------------------------------------------------------
     key = jax.random.key(0)
@@ -94,9 +109,14 @@ def main(argv=None):
     first = time.perf_counter() - t
     wall = _median_time(lambda: _batch(p, q0s, rt, rt * 1e-1), max(2, a.repeats // 2))
     refb = np.asarray(_batch(p, q0s[:8], 1e-14, 1e-15)[0])
-    out |= {"batch": a.batch, "batch_wall_s": wall, "batch_compile_s": first - wall,
-            "batch_trajectories_per_s": a.batch / wall, "batch_steps_max": int(jnp.max(sb)),
-            "batch_final_error_first8": float(np.max(np.abs(np.asarray(yb[:8]) - refb)))}
+    out |= {
+        "batch": a.batch,
+        "batch_wall_s": wall,
+        "batch_compile_s": first - wall,
+        "batch_trajectories_per_s": a.batch / wall,
+        "batch_steps_max": int(jnp.max(sb)),
+        "batch_final_error_first8": float(np.max(np.abs(np.asarray(yb[:8]) - refb))),
+    }
 
     # --- SciPy DOP853 on the same vector field --------------------------------------
     from scipy.integrate import solve_ivp
@@ -111,15 +131,28 @@ def main(argv=None):
         run = lambda r=rtol: solve_ivp(f, (0.0, T_END), y0, method="DOP853", rtol=r, atol=r * 1e-1)
         sol = run()
         wall = _median_time(run, max(1, a.repeats // 2))
-        sladder.append(dict(rtol=rtol, wall_s=wall, steps=int(sol.t.size - 1), nfev=int(sol.nfev),
-                            final_error=float(np.max(np.abs(sol.y[:, -1] - ref)))))
+        sladder.append(
+            dict(
+                rtol=rtol,
+                wall_s=wall,
+                steps=int(sol.t.size - 1),
+                nfev=int(sol.nfev),
+                final_error=float(np.max(np.abs(sol.y[:, -1] - ref))),
+            )
+        )
     spick = next((x for x in sladder if x["final_error"] <= a.target), sladder[-1])
-    out |= {"scipy_rtol": spick["rtol"], "scipy_single_ms": 1e3 * spick["wall_s"],
-            "scipy_final_error": spick["final_error"], "scipy_steps": spick["steps"],
-            "scipy_trajectories_per_s": 1.0 / spick["wall_s"], "scipy_ladder": sladder}
+    out |= {
+        "scipy_rtol": spick["rtol"],
+        "scipy_single_ms": 1e3 * spick["wall_s"],
+        "scipy_final_error": spick["final_error"],
+        "scipy_steps": spick["steps"],
+        "scipy_trajectories_per_s": 1.0 / spick["wall_s"],
+        "scipy_ladder": sladder,
+    }
     out["ratio_single_scipy_over_jax"] = out["scipy_single_ms"] / out["single_ms"]
-    out["ratio_batch_jax_over_scipy_throughput"] = (out["batch_trajectories_per_s"]
-                                                    / out["scipy_trajectories_per_s"])
+    out["ratio_batch_jax_over_scipy_throughput"] = (
+        out["batch_trajectories_per_s"] / out["scipy_trajectories_per_s"]
+    )
     try:  # optional peer
         import heyoka  # noqa: F401
 

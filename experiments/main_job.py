@@ -28,17 +28,48 @@ HERE = Path(__file__).resolve().parent
 def steps(out: Path) -> list[tuple[str, list[str], Path]]:
     py = sys.executable
     return [
-        ("tow paper figures (Figs. 3a-5)",
-         [py, str(HERE / "tow_figures.py"), "--quick", "--out", str(out / "tow")], out / "tow"),
-        ("deployment paper figures (quick)",
-         [py, str(HERE / "deploy_figures.py"), "--quick", "--out", str(out / "deploy")],
-         out / "deploy"),
-        ("sweep: tow safe-design map (6 x 5 grid, 1500 s)",
-         [py, str(HERE / "sweep_tow_design_map.py"), "--n-l1", "6", "--n-F", "5", "--t-end",
-          "1500", "--quiet", "--out", str(out / "sweep_design_map")], out / "sweep_design_map"),
-        ("optimisation: tow design (optax)",
-         [py, "-m", "tether_jax", "optimise", "tow", "--steps", "15", "--out",
-          str(out / "optimise_tow")], out / "optimise_tow"),
+        (
+            "tow paper figures (Figs. 3a-5)",
+            [py, str(HERE / "tow_figures.py"), "--quick", "--out", str(out / "tow")],
+            out / "tow",
+        ),
+        (
+            "deployment paper figures (quick)",
+            [py, str(HERE / "deploy_figures.py"), "--quick", "--out", str(out / "deploy")],
+            out / "deploy",
+        ),
+        (
+            "sweep: tow safe-design map (6 x 5 grid, 1500 s)",
+            [
+                py,
+                str(HERE / "sweep_tow_design_map.py"),
+                "--n-l1",
+                "6",
+                "--n-F",
+                "5",
+                "--t-end",
+                "1500",
+                "--quiet",
+                "--out",
+                str(out / "sweep_design_map"),
+            ],
+            out / "sweep_design_map",
+        ),
+        (
+            "optimisation: tow design (optax)",
+            [
+                py,
+                "-m",
+                "tether_jax",
+                "optimise",
+                "tow",
+                "--steps",
+                "15",
+                "--out",
+                str(out / "optimise_tow"),
+            ],
+            out / "optimise_tow",
+        ),
     ]
 
 
@@ -69,23 +100,41 @@ def main(argv=None) -> int:
         folder.mkdir(parents=True, exist_ok=True)
         (folder / "log.txt").write_text(r.stdout + "\n--- stderr ---\n" + r.stderr)
         ok = r.returncode == 0
-        print(f"[main job]   {'ok' if ok else 'FAILED (rc=%d)' % r.returncode} in {wall:.0f} s"
-              f"; see {folder}", flush=True)
+        print(
+            f"[main job]   {'ok' if ok else f'FAILED (rc={r.returncode})'} in {wall:.0f} s"
+            f"; see {folder}",
+            flush=True,
+        )
         files = sorted(str(p.relative_to(out)) for p in folder.rglob("*") if p.is_file())
-        report.append(dict(step=title, ok=ok, returncode=r.returncode, wall_s=round(wall, 1),
-                           folder=str(folder), files=files, numbers=_summary_numbers(folder)))
+        report.append(
+            dict(
+                step=title,
+                ok=ok,
+                returncode=r.returncode,
+                wall_s=round(wall, 1),
+                folder=str(folder),
+                files=files,
+                numbers=_summary_numbers(folder),
+            )
+        )
     (out / "summary.json").write_text(json.dumps(report, indent=1))
     lines = ["# tether_jax main job", ""]
     for s in report:
-        lines += [f"## {s['step']}: {'ok' if s['ok'] else 'FAILED'} ({s['wall_s']} s)", "",
-                  f"Folder `{s['folder']}`; {len(s['files'])} files "
-                  f"({', '.join(f for f in s['files'] if f.endswith('.png'))})", ""]
+        lines += [
+            f"## {s['step']}: {'ok' if s['ok'] else 'FAILED'} ({s['wall_s']} s)",
+            "",
+            f"Folder `{s['folder']}`; {len(s['files'])} files "
+            f"({', '.join(f for f in s['files'] if f.endswith('.png'))})",
+            "",
+        ]
         if s["numbers"]:
             lines += ["```json", json.dumps(s["numbers"], indent=1)[:4000], "```", ""]
     (out / "summary.md").write_text("\n".join(lines))
     n_bad = sum(not s["ok"] for s in report)
-    print(f"[main job] done: {len(report) - n_bad}/{len(report)} steps ok; summary in "
-          f"{out / 'summary.md'}")
+    print(
+        f"[main job] done: {len(report) - n_bad}/{len(report)} steps ok; summary in "
+        f"{out / 'summary.md'}"
+    )
     return 1 if n_bad else 0
 
 

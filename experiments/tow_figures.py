@@ -30,8 +30,13 @@ def _save(fig, out, name, header, cols):
     fig.tight_layout()
     fig.savefig(os.path.join(out, f"{name}.png"), dpi=120)
     plt.close(fig)
-    np.savetxt(os.path.join(out, f"{name}.csv"), np.column_stack(cols), delimiter=",",
-               header=",".join(header), comments="")
+    np.savetxt(
+        os.path.join(out, f"{name}.csv"),
+        np.column_stack(cols),
+        delimiter=",",
+        header=",".join(header),
+        comments="",
+    )
 
 
 def fig3a(out, n=721):
@@ -52,8 +57,12 @@ def fig3a(out, n=721):
     ax.set_ylabel("Q_alpha [N m]")
     ax.set_title("Fig. 3a: l1 = 900 m, F = 0.3 N, theta = phi = 0")
     _save(fig, out, "fig3a_Q_alpha", ["alpha_rad", "Q_alpha_Nm"], [alphas, Q])
-    return {"alpha02_full": max(e["alpha"] for e in eqs), "alpha02_eq30": a30,
-            "equilibria_l900": eqs, "F_giving_alpha02_0.35_eq30": F_for_035}
+    return {
+        "alpha02_full": max(e["alpha"] for e in eqs),
+        "alpha02_eq30": a30,
+        "equilibria_l900": eqs,
+        "F_giving_alpha02_0.35_eq30": F_for_035,
+    }
 
 
 def fig3b(out, n=161):
@@ -63,10 +72,12 @@ def fig3b(out, n=161):
     ls = np.linspace(50.0, 2000.0, n)
     approx = [float(tj.tow.approximate_stationary_alpha(p.replace(l1=float(l1)))) for l1 in ls]
     # continuation of the stable branch from the longest tether down to l1* and below
-    start = max(tj.tow.equilibria(p.replace(l1=float(ls[-1])))["equilibria"],
-                key=lambda e: e["alpha"])
-    qs, res = tj.tow.equilibrium_branch(p, jnp.asarray(ls[::-1]),
-                                        jnp.array([start["theta"], start["alpha"], start["phi"]]))
+    start = max(
+        tj.tow.equilibria(p.replace(l1=float(ls[-1])))["equilibria"], key=lambda e: e["alpha"]
+    )
+    qs, res = tj.tow.equilibrium_branch(
+        p, jnp.asarray(ls[::-1]), jnp.array([start["theta"], start["alpha"], start["phi"]])
+    )
     full = np.asarray(qs[::-1, 1])
     assert float(jnp.max(res)) < 1e-8, "continuation lost the branch"
     full, approx = np.array(full), np.array(approx)
@@ -78,13 +89,17 @@ def fig3b(out, n=161):
     ax.set_ylabel("alpha0 [rad]")
     ax.legend()
     ax.set_title("Fig. 3b: stationary tether angle, F = 0.3 N")
-    _save(fig, out, "fig3b_alpha0_vs_l1", ["l1_m", "alpha0_full", "alpha0_eq30"],
-          [ls, full, approx])
+    _save(
+        fig, out, "fig3b_alpha0_vs_l1", ["l1_m", "alpha0_full", "alpha0_eq30"], [ls, full, approx]
+    )
     i = int(np.argmin(np.abs(ls - 1000.0)))
-    return {"critical_length_F0.3": lc,
-            "critical_length_eq30_F0.3": float(tj.tow.approximate_critical_length(p)),
-            "alpha0_full_at_1000m": float(full[i]), "alpha0_eq30_at_1000m": float(approx[i]),
-            "max_abs_full_minus_eq30": float(np.nanmax(np.abs(full - np.nan_to_num(approx))))}
+    return {
+        "critical_length_F0.3": lc,
+        "critical_length_eq30_F0.3": float(tj.tow.approximate_critical_length(p)),
+        "alpha0_full_at_1000m": float(full[i]),
+        "alpha0_eq30_at_1000m": float(approx[i]),
+        "max_abs_full_minus_eq30": float(np.nanmax(np.abs(full - np.nan_to_num(approx)))),
+    }
 
 
 def _freqs(params_batch):
@@ -101,8 +116,10 @@ def fig4(out, n=200):
     b100 = base.replace(l1=100.0)
     w2F = _freqs(jax.vmap(lambda F: eqx.tree_at(lambda p: p.F, b100, F))(Fs))
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
-    for ax, x, w2, xl, t in ((axes[0], ls, w2l, "l1 [m]", "Fig. 4a: F = 0.3 N"),
-                             (axes[1], Fs, w2F, "F [N]", "Fig. 4b: l1 = 100 m")):
+    for ax, x, w2, xl, t in (
+        (axes[0], ls, w2l, "l1 [m]", "Fig. 4a: F = 0.3 N"),
+        (axes[1], Fs, w2F, "F [N]", "Fig. 4b: l1 = 100 m"),
+    ):
         lam = np.where(w2 > 0, np.sqrt(np.abs(w2)), np.nan)
         for j in range(3):
             ax.plot(x, lam[:, j], label=f"lambda_{j + 1}")
@@ -110,12 +127,22 @@ def fig4(out, n=200):
         ax.set_ylabel("lambda [rad/s]")
         ax.set_title(t)
         ax.legend()
-    _save(fig, out, "fig4_frequencies", ["l1_m", "w2_1", "w2_2", "w2_3", "F_N", "w2F_1",
-                                         "w2F_2", "w2F_3"], [ls, w2l, Fs, w2F])
-    return {"omega_sq_l1_10m": w2l[0].tolist(), "omega_sq_l1_1000m": w2l[-1].tolist(),
-            "omega_sq_F_0.05": w2F[0].tolist(), "omega_sq_F_5": w2F[-1].tolist(),
-            "first_unstable_l1_on_grid": float(ls[np.argmax(w2l[:, 0] < 0)])
-            if np.any(w2l[:, 0] < 0) else None}
+    _save(
+        fig,
+        out,
+        "fig4_frequencies",
+        ["l1_m", "w2_1", "w2_2", "w2_3", "F_N", "w2F_1", "w2F_2", "w2F_3"],
+        [ls, w2l, Fs, w2F],
+    )
+    return {
+        "omega_sq_l1_10m": w2l[0].tolist(),
+        "omega_sq_l1_1000m": w2l[-1].tolist(),
+        "omega_sq_F_0.05": w2F[0].tolist(),
+        "omega_sq_F_5": w2F[-1].tolist(),
+        "first_unstable_l1_on_grid": float(ls[np.argmax(w2l[:, 0] < 0)])
+        if np.any(w2l[:, 0] < 0)
+        else None,
+    }
 
 
 def fig5(out, t_end=3000.0, n_out=601):
@@ -137,13 +164,20 @@ def fig5(out, t_end=3000.0, n_out=601):
         err = np.abs(np.asarray(nl.q - li.q))
         quarter = n_out // 5
         summary[f"case{c + 1}"] = {
-            "l1": l1, "max_abs_diff_rad": err.max(axis=0).tolist(),
+            "l1": l1,
+            "max_abs_diff_rad": err.max(axis=0).tolist(),
             "max_abs_diff_first_600s_rad": err[:quarter].max(axis=0).tolist(),
             "peak_nonlinear_rad": np.abs(np.asarray(nl.q)).max(axis=0).tolist(),
-            "min_tension_N": float(nl.min_tension), "slack": bool(nl.slack)}
-        np.savetxt(os.path.join(out, f"fig5_case{c + 1}.csv"),
-                   np.column_stack([nl.ts, nl.q, li.q, nl.tension]), delimiter=",",
-                   header="t,theta,alpha,phi,theta_L,alpha_L,phi_L,tension", comments="")
+            "min_tension_N": float(nl.min_tension),
+            "slack": bool(nl.slack),
+        }
+        np.savetxt(
+            os.path.join(out, f"fig5_case{c + 1}.csv"),
+            np.column_stack([nl.ts, nl.q, li.q, nl.tension]),
+            delimiter=",",
+            header="t,theta,alpha,phi,theta_L,alpha_L,phi_L,tension",
+            comments="",
+        )
     fig.tight_layout()
     fig.savefig(os.path.join(out, "fig5_linear_vs_nonlinear.png"), dpi=120)
     plt.close(fig)
@@ -157,8 +191,12 @@ def main(argv=None):
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
     q = a.quick
-    summary = {"fig3a": fig3a(a.out, 181 if q else 721), "fig3b": fig3b(a.out, 40 if q else 161),
-               "fig4": fig4(a.out, 60 if q else 200), "fig5": fig5(a.out, 3000.0, 301 if q else 601)}
+    summary = {
+        "fig3a": fig3a(a.out, 181 if q else 721),
+        "fig3b": fig3b(a.out, 40 if q else 161),
+        "fig4": fig4(a.out, 60 if q else 200),
+        "fig5": fig5(a.out, 3000.0, 301 if q else 601),
+    }
     with open(os.path.join(a.out, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=1)
     return summary

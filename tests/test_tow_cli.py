@@ -22,8 +22,9 @@ def test_frequencies_json(capsys):
     d = json.loads(out)
     assert np.asarray(d["A"]).shape == (3, 3) and np.asarray(d["B"]).shape == (3, 3)
     w2 = d["omega_squared"]
-    assert w2 == sorted(w2) and np.allclose(np.sqrt(w2), [0.0161528, 0.0249680, 0.0350765],
-                                            rtol=1e-5)
+    assert w2 == sorted(w2) and np.allclose(
+        np.sqrt(w2), [0.0161528, 0.0249680, 0.0350765], rtol=1e-5
+    )
 
 
 def test_equilibria_json_from_params_file(tmp_path, capsys):
@@ -48,9 +49,26 @@ def test_override_beats_params_file(tmp_path, capsys):
 
 
 def test_simulate_json_and_files(tmp_path, capsys):
-    rc, out, _ = _run(capsys, "tow", "simulate", "--l1", "30", "--F", "2", "--theta0", "0.1",
-                      "--alpha0", "0.3", "--t-end", "300", "--n-out", "3", "--json",
-                      "--out", str(tmp_path))
+    rc, out, _ = _run(
+        capsys,
+        "tow",
+        "simulate",
+        "--l1",
+        "30",
+        "--F",
+        "2",
+        "--theta0",
+        "0.1",
+        "--alpha0",
+        "0.3",
+        "--t-end",
+        "300",
+        "--n-out",
+        "3",
+        "--json",
+        "--out",
+        str(tmp_path),
+    )
     assert rc == 0
     d = json.loads(out)
     assert d["t"] == [0.0, 150.0, 300.0]
@@ -60,19 +78,22 @@ def test_simulate_json_and_files(tmp_path, capsys):
     assert (tmp_path / "tow_paper.csv").exists() and (tmp_path / "tow_paper.png").exists()
 
 
-@pytest.mark.parametrize("argv,needle", [
-    (["tow", "equilibria", "--m1", "-5"], "m1"),
-    (["tow", "equilibria", "--l1", "0"], "l1"),
-    (["tow", "equilibria", "--l1", "nan"], "--l1"),
-    (["tow", "frequencies", "--F", "inf"], "--F"),
-    (["tow", "frequencies", "--orbit-radius", "1000"], "orbit_radius"),
-    (["tow", "simulate", "--t-end", "-1"], "--t-end"),
-    (["tow", "simulate", "--n-out", "1"], "--n-out"),
-    (["tow", "simulate", "--rtol", "0"], "--rtol"),
-    (["tow", "simulate", "--theta0", "abc"], "--theta0"),
-    (["tow", "simulate", "--model", "quantum"], "--model"),
-    (["tow", "frobnicate"], "frobnicate"),
-])
+@pytest.mark.parametrize(
+    "argv,needle",
+    [
+        (["tow", "equilibria", "--m1", "-5"], "m1"),
+        (["tow", "equilibria", "--l1", "0"], "l1"),
+        (["tow", "equilibria", "--l1", "nan"], "--l1"),
+        (["tow", "frequencies", "--F", "inf"], "--F"),
+        (["tow", "frequencies", "--orbit-radius", "1000"], "orbit_radius"),
+        (["tow", "simulate", "--t-end", "-1"], "--t-end"),
+        (["tow", "simulate", "--n-out", "1"], "--n-out"),
+        (["tow", "simulate", "--rtol", "0"], "--rtol"),
+        (["tow", "simulate", "--theta0", "abc"], "--theta0"),
+        (["tow", "simulate", "--model", "quantum"], "--model"),
+        (["tow", "frobnicate"], "frobnicate"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
     try:
         rc = main(argv)
@@ -85,14 +106,17 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
     assert len(lines) == 1 and needle in lines[0], out.err
 
 
-@pytest.mark.parametrize("content,needle", [
-    ('{"l9": 1}', "l9"),
-    ('{"m2": "heavy"}', "m2"),
-    ('{"m3": -1}', "m3"),
-    ("[1, 2]", "object"),
-    ("{not json", "JSON"),
-    (None, "cannot read"),
-])
+@pytest.mark.parametrize(
+    "content,needle",
+    [
+        ('{"l9": 1}', "l9"),
+        ('{"m2": "heavy"}', "m2"),
+        ('{"m3": -1}', "m3"),
+        ("[1, 2]", "object"),
+        ("{not json", "JSON"),
+        (None, "cannot read"),
+    ],
+)
 def test_bad_params_file(tmp_path, capsys, content, needle):
     f = tmp_path / "p.json"
     if content is not None:
@@ -103,7 +127,11 @@ def test_bad_params_file(tmp_path, capsys, content, needle):
 
 
 def test_console_script_prints_only_json():
-    r = subprocess.run([sys.executable, "-m", "tether_jax", "tow", "frequencies", "--json"],
-                       capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [sys.executable, "-m", "tether_jax", "tow", "frequencies", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     json.loads(r.stdout)  # exactly one JSON object, nothing else on stdout

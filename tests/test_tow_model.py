@@ -8,7 +8,6 @@ import pytest
 from helpers import shared_json
 
 import tether_jax as tj
-from tether_jax import lagrangian as lg
 from tether_jax.tow import TowParams
 
 CASE1 = TowParams(l1=30.0, F=2.0)
@@ -33,9 +32,12 @@ def test_reference_frequencies_and_critical_lengths():
     assert np.allclose(w, ref["case1"]["frequencies_rad_s"], rtol=1e-8)
     p = TowParams(F=0.3)
     assert np.isclose(tj.tow.critical_length(p), ref["critical_length_F0p3"], rtol=1e-8)
-    assert np.isclose(tj.tow.critical_length(p.replace(F=2.0)), ref["critical_length_F2"], rtol=1e-8)
-    assert np.isclose(tj.tow.approximate_critical_length(p), ref["critical_length_eq30_F0p3"],
-                      rtol=1e-8)
+    assert np.isclose(
+        tj.tow.critical_length(p.replace(F=2.0)), ref["critical_length_F2"], rtol=1e-8
+    )
+    assert np.isclose(
+        tj.tow.approximate_critical_length(p), ref["critical_length_eq30_F0p3"], rtol=1e-8
+    )
 
 
 def test_tension_of_straight_tow_is_thrust_share():
@@ -71,12 +73,16 @@ def test_equilibria_are_fixed_points(name):
     pair = eqs["equilibria"][2]
     assert pair["stable"] and not eqs["equilibria"][1]["stable"]
     # symmetric pair (exactly in the paper model; to O(l1 / r) in the exact one)
-    assert np.isclose(pair["alpha"], -eqs["equilibria"][0]["alpha"],
-                      atol=1e-12 if name == "paper" else 1e-3)
+    assert np.isclose(
+        pair["alpha"], -eqs["equilibria"][0]["alpha"], atol=1e-12 if name == "paper" else 1e-3
+    )
     if name == "paper":
         ref = shared_json("validation/tow_table1.json")["stationary_pair_l1_900_F0p3"]
-        assert np.allclose([pair["theta"], pair["alpha"], pair["phi"]],
-                           [ref["theta"], ref["alpha"], ref["phi"]], atol=1e-9)
+        assert np.allclose(
+            [pair["theta"], pair["alpha"], pair["phi"]],
+            [ref["theta"], ref["alpha"], ref["phi"]],
+            atol=1e-9,
+        )
 
 
 def test_single_equilibrium_below_critical_length():
@@ -92,8 +98,10 @@ def test_autodiff_linearisation_matches_finite_differences():
     acc = lambda q, qd: m.accelerations(q, qd)
     h = 1e-6
     eye = np.eye(3)
-    dq = np.stack([(acc(q0 + h * e, jnp.zeros(3)) - acc(q0 - h * e, jnp.zeros(3))) / (2 * h)
-                   for e in eye], axis=1)
+    dq = np.stack(
+        [(acc(q0 + h * e, jnp.zeros(3)) - acc(q0 - h * e, jnp.zeros(3))) / (2 * h) for e in eye],
+        axis=1,
+    )
     dqd = np.stack([(acc(q0, h * e) - acc(q0, -h * e)) / (2 * h) for e in eye], axis=1)
     Ainv = np.linalg.inv(lin.A)
     assert np.allclose(dq, -Ainv @ lin.B, rtol=1e-5, atol=1e-12)
@@ -136,8 +144,11 @@ def test_printed_matrices_differ_where_documented():
         M = float(p.total_mass)
         dA, dB = np.asarray(Ap - M * lin.A), np.asarray(Bp - M * lin.B)
         # a12 = a21 and a22 omit Jz M; b22 omits the gravity-gradient term
-        assert np.allclose(dA, -M * float(p.Jz) * np.array([[0, 1, 0], [1, 1, 0], [0, 0, 0]]),
-                           atol=1e-6 * np.abs(Ap).max())
+        assert np.allclose(
+            dA,
+            -M * float(p.Jz) * np.array([[0, 1, 0], [1, 1, 0], [0, 0, 0]]),
+            atol=1e-6 * np.abs(Ap).max(),
+        )
         gg = 3 * float(p.Jy - p.Jx) * M * float(p.orbital_rate) ** 2
         assert np.allclose(dB, gg * np.diag([0, 1, 0]), atol=1e-9 * np.abs(Bp).max())
 
@@ -169,15 +180,24 @@ def test_scipy_cross_check():
 
     m = tj.tow.make_model(CASE1, "paper")
     f = jax.jit(lambda y: jnp.concatenate(m.vector_field(0.0, (y[:3], y[3:]))))
-    ref = solve_ivp(lambda t, y: np.asarray(f(jnp.asarray(y))), (0.0, 600.0),
-                    np.concatenate([Q0, np.zeros(3)]), method="DOP853", rtol=1e-11, atol=1e-12)
+    ref = solve_ivp(
+        lambda t, y: np.asarray(f(jnp.asarray(y))),
+        (0.0, 600.0),
+        np.concatenate([Q0, np.zeros(3)]),
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-12,
+    )
     res = tj.tow.simulate(CASE1, Q0, t_end=600.0, n_out=3)
     assert np.max(np.abs(res.q[-1] - ref.y[:3, -1])) < 1e-8
 
 
 def test_jit_vmap_and_no_recompilation():
-    run = eqx.filter_jit(eqx.debug.assert_max_traces(
-        lambda p: tj.tow.simulate(p, Q0, t_end=300.0, n_out=3, throw=False).q[-1], max_traces=1))
+    run = eqx.filter_jit(
+        eqx.debug.assert_max_traces(
+            lambda p: tj.tow.simulate(p, Q0, t_end=300.0, n_out=3, throw=False).q[-1], max_traces=1
+        )
+    )
     a = run(CASE1)
     b = run(CASE1.replace(l1=35.0, F=1.5, m3=400.0))
     assert not np.allclose(a, b)
@@ -217,14 +237,20 @@ def test_critical_length_gradient_and_limits():
 def test_slack_is_reported():
     # debris pointing away from the tug (theta near pi) and spinning: the attachment
     # point accelerates towards the tug, the tether would have to push (T < 0)
-    res = tj.tow.simulate(CASE1.replace(F=0.1), jnp.array([3.0, 0.0, 0.0]),
-                          jnp.array([0.05, 0.0, 0.0]), t_end=300.0, n_out=3)
+    res = tj.tow.simulate(
+        CASE1.replace(F=0.1),
+        jnp.array([3.0, 0.0, 0.0]),
+        jnp.array([0.05, 0.0, 0.0]),
+        t_end=300.0,
+        n_out=3,
+    )
     assert bool(res.slack) and float(res.min_tension) < 0.0
     assert float(res.min_tension) == float(jnp.min(res.tension))
 
 
-@pytest.mark.parametrize("field,value", [("m1", -1.0), ("l1", 0.0), ("m3", jnp.nan),
-                                         ("orbit_radius", 1e6), ("F", -0.1)])
+@pytest.mark.parametrize(
+    "field,value", [("m1", -1.0), ("l1", 0.0), ("m3", jnp.nan), ("orbit_radius", 1e6), ("F", -0.1)]
+)
 def test_bad_parameters_raise_naming_the_field(field, value):
     with pytest.raises(ValueError, match=f"`{field}`"):
         TowParams(**{field: value})
@@ -240,8 +266,9 @@ def test_continuation_follows_the_stable_branch_down_to_zero():
     ref = shared_json("validation/tow_table1.json")
     start = tj.tow.equilibria(p.replace(l1=900.0))["equilibria"][2]
     ls = jnp.array([900.0, 700.0, 500.0, 420.0, 380.0, 200.0])
-    qs, res = tj.tow.equilibrium_branch(p, ls, jnp.array([start["theta"], start["alpha"],
-                                                          start["phi"]]))
+    qs, res = tj.tow.equilibrium_branch(
+        p, ls, jnp.array([start["theta"], start["alpha"], start["phi"]])
+    )
     assert float(jnp.max(res)) < 1e-8
     alpha = np.asarray(qs[:, 1])
     assert np.all(np.diff(alpha[:4]) < 0)  # the pair closes as l1 falls towards l1*

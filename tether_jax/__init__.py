@@ -16,7 +16,8 @@ import importlib
 
 from . import _config as _config  # float64 policy: must run before anything is traced
 from ._config import require_x64 as require_x64
-from .solve import integrate as integrate, ODESolution as ODESolution
+from .solve import ODESolution as ODESolution
+from .solve import integrate as integrate
 
 __version__ = "0.1.0"
 

@@ -29,7 +29,9 @@ def _zero_force(q, qd):
     return jnp.zeros_like(q)
 
 
-def mass_matrix(L: Lagrangian, q: Float[Array, " n"], qd: Float[Array, " n"]) -> Float[Array, "n n"]:
+def mass_matrix(
+    L: Lagrangian, q: Float[Array, " n"], qd: Float[Array, " n"]
+) -> Float[Array, "n n"]:
     """``d^2 L / d qd^2`` at ``(q, qd)``."""
     return jax.hessian(L, argnums=1)(q, qd)
 

@@ -6,6 +6,8 @@ import math
 import sys
 from typing import Any, NoReturn
 
+from .._validation import format_range
+
 
 class CliError(Exception):
     """A user error: printed as one line on stderr, exit code 2."""
@@ -19,8 +21,9 @@ class ArgumentParser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def finite_float(name: str, lo: float | None = None, hi: float | None = None, *,
-                 lo_open: bool = False):
+def finite_float(
+    name: str, lo: float | None = None, hi: float | None = None, *, lo_open: bool = False
+):
     """argparse ``type=`` that accepts a finite float inside ``[lo, hi]`` (or ``(lo, hi]``)."""
 
     def convert(text: str) -> float:
@@ -34,10 +37,17 @@ def finite_float(name: str, lo: float | None = None, hi: float | None = None, *,
     return convert
 
 
-def check_range(name: str, value: float, lo: float | None = None, hi: float | None = None, *,
-                lo_open: bool = False, exc: type[Exception] = CliError) -> float:
+def check_range(
+    name: str,
+    value: float,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    exc: type[Exception] = CliError,
+) -> float:
     """Raise ``exc`` naming ``name`` unless ``value`` is finite and inside the range."""
-    rng = f"{'(' if lo_open else '['}{'-inf' if lo is None else f'{lo:g}'}, {'inf)' if hi is None else f'{hi:g}]'}"
+    rng = format_range(lo, lo_open, hi)
     if not math.isfinite(value):
         raise exc(f"{name} must be finite, in {rng}; got {value}")
     if lo is not None and (value < lo or (lo_open and value == lo)):

@@ -11,11 +11,19 @@ _TOW_KEYS = ("m1", "m2", "m3", "x1", "x3", "l1", "l3", "Jx", "Jy", "Jz", "F", "o
 
 
 def _add_param_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--params", metavar="FILE.json",
-                   help=f"JSON object with any of the keys {', '.join(_TOW_KEYS)} (SI units)")
+    p.add_argument(
+        "--params",
+        metavar="FILE.json",
+        help=f"JSON object with any of the keys {', '.join(_TOW_KEYS)} (SI units)",
+    )
     for k in _TOW_KEYS:
-        p.add_argument(f"--{k.replace('_', '-')}", dest=f"p_{k}", metavar="VALUE",
-                       type=finite_float(f"--{k.replace('_', '-')}"), help=f"override {k}")
+        p.add_argument(
+            f"--{k.replace('_', '-')}",
+            dest=f"p_{k}",
+            metavar="VALUE",
+            type=finite_float(f"--{k.replace('_', '-')}"),
+            help=f"override {k}",
+        )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
@@ -27,7 +35,9 @@ def _params(args):
         data = load_json_object(args.params)
         unknown = sorted(set(data) - set(_TOW_KEYS))
         if unknown:
-            raise CliError(f"--params: unknown key {unknown[0]!r}; allowed keys: {', '.join(_TOW_KEYS)}")
+            raise CliError(
+                f"--params: unknown key {unknown[0]!r}; allowed keys: {', '.join(_TOW_KEYS)}"
+            )
         for k, v in data.items():
             if isinstance(v, bool) or not isinstance(v, int | float):
                 raise CliError(f"--params: {k} must be a number, got {v!r}")
@@ -55,8 +65,10 @@ def _equilibria(args) -> int:
         for key in ("equilibria", "other_equilibria"):
             print(f"{key}:")
             for e in out[key]:
-                print(f"  theta={e['theta']:+.9f}  alpha={e['alpha']:+.9f}  phi={e['phi']:+.9f}  "
-                      f"{'stable' if e['stable'] else 'unstable'}")
+                print(
+                    f"  theta={e['theta']:+.9f}  alpha={e['alpha']:+.9f}  phi={e['phi']:+.9f}  "
+                    f"{'stable' if e['stable'] else 'unstable'}"
+                )
     return 0
 
 
@@ -68,9 +80,15 @@ def _frequencies(args) -> int:
     p = _params(args)
     lin = linearise(p, (0.0, 0.0, 0.0), args.model)
     w2 = np.asarray(omega_squared(p, args.model))
-    out = {"model": args.model, "A": lin.A, "B": lin.B, "G": lin.G, "omega_squared": w2,
-           "frequencies_rad_s": [float(np.sqrt(w)) if w >= 0 else None for w in w2],
-           "stable": bool(np.all(w2 > 0))}
+    out = {
+        "model": args.model,
+        "A": lin.A,
+        "B": lin.B,
+        "G": lin.G,
+        "omega_squared": w2,
+        "frequencies_rad_s": [float(np.sqrt(w)) if w >= 0 else None for w in w2],
+        "stable": bool(np.all(w2 > 0)),
+    }
     if args.json:
         emit_json(out)
     else:
@@ -93,13 +111,31 @@ def _simulate(args) -> int:
         check_range(f"--{name}", getattr(args, name), 0.0, 1.0, lo_open=True)
     angles0 = [args.theta0, args.alpha0, args.phi0]
     rates0 = [args.theta_dot0, args.alpha_dot0, args.phi_dot0]
-    res = simulate(p, angles0, rates0, t_end=args.t_end, n_out=args.n_out, model=args.model,
-                   rtol=args.rtol, atol=args.atol, throw=False, progress=args.progress)
+    res = simulate(
+        p,
+        angles0,
+        rates0,
+        t_end=args.t_end,
+        n_out=args.n_out,
+        model=args.model,
+        rtol=args.rtol,
+        atol=args.atol,
+        throw=False,
+        progress=args.progress,
+    )
     success = bool(res.success)
-    out = {"t": res.ts, "theta": res.q[:, 0], "alpha": res.q[:, 1], "phi": res.q[:, 2],
-           "tension": res.tension, "model": args.model, "success": success,
-           "min_tension": float(res.min_tension), "slack": bool(res.slack),
-           "num_steps": int(res.num_steps)}
+    out = {
+        "t": res.ts,
+        "theta": res.q[:, 0],
+        "alpha": res.q[:, 1],
+        "phi": res.q[:, 2],
+        "tension": res.tension,
+        "model": args.model,
+        "success": success,
+        "min_tension": float(res.min_tension),
+        "slack": bool(res.slack),
+        "num_steps": int(res.num_steps),
+    }
     if args.model == "orbit":
         out["radius"] = res.radius
     if args.out:
@@ -112,24 +148,34 @@ def _simulate(args) -> int:
             w.writerows(np.column_stack([np.asarray(out[c]) for c in cols]).tolist())
         from ..plotting import plot_tow
 
-        fig, _ = plot_tow(res, title=f"{args.model} model, l1={float(p.l1):g} m, F={float(p.F):g} N")
+        fig, _ = plot_tow(
+            res, title=f"{args.model} model, l1={float(p.l1):g} m, F={float(p.F):g} N"
+        )
         fig.savefig(os.path.join(args.out, f"tow_{args.model}.png"), dpi=120)
         out["files"] = [path, os.path.join(args.out, f"tow_{args.model}.png")]
     if args.json:
         emit_json(out)
     else:
-        print(f"{args.model} model: {'ok' if success else 'FAILED'}, {int(res.num_steps)} steps, "
-              f"min tension {out['min_tension']:.6g} N{' (SLACK)' if out['slack'] else ''}")
+        print(
+            f"{args.model} model: {'ok' if success else 'FAILED'}, {int(res.num_steps)} steps, "
+            f"min tension {out['min_tension']:.6g} N{' (SLACK)' if out['slack'] else ''}"
+        )
         for k in range(len(np.asarray(res.ts))):
-            print(f"t={float(res.ts[k]):10.3f}  theta={float(res.q[k, 0]):+.6f}  "
-                  f"alpha={float(res.q[k, 1]):+.6f}  phi={float(res.q[k, 2]):+.6f}  "
-                  f"T={float(res.tension[k]):.6f}")
+            print(
+                f"t={float(res.ts[k]):10.3f}  theta={float(res.q[k, 0]):+.6f}  "
+                f"alpha={float(res.q[k, 1]):+.6f}  phi={float(res.q[k, 2]):+.6f}  "
+                f"T={float(res.tension[k]):.6f}"
+            )
     if out["slack"]:
-        sys.stderr.write(f"tether-jax: warning: the tether goes slack (min tension "
-                         f"{out['min_tension']:.6g} N <= 0)\n")
+        sys.stderr.write(
+            f"tether-jax: warning: the tether goes slack (min tension "
+            f"{out['min_tension']:.6g} N <= 0)\n"
+        )
     if not success:
-        sys.stderr.write("tether-jax: error: the solver did not reach --t-end "
-                         "(step budget or step-size failure)\n")
+        sys.stderr.write(
+            "tether-jax: error: the solver did not reach --t-end "
+            "(step budget or step-size failure)\n"
+        )
         return 1
     return 0
 
@@ -150,8 +196,13 @@ def register(sub) -> None:
     for name in ("theta0", "alpha0", "phi0"):
         s.add_argument(f"--{name}", type=finite_float(f"--{name}"), default=0.0, metavar="RAD")
     for name in ("theta", "alpha", "phi"):
-        s.add_argument(f"--{name}-dot0", dest=f"{name}_dot0", type=finite_float(f"--{name}-dot0"),
-                       default=0.0, metavar="RAD_S")
+        s.add_argument(
+            f"--{name}-dot0",
+            dest=f"{name}_dot0",
+            type=finite_float(f"--{name}-dot0"),
+            default=0.0,
+            metavar="RAD_S",
+        )
     s.add_argument("--t-end", type=finite_float("--t-end"), default=3000.0, metavar="S")
     s.add_argument("--n-out", type=int, default=301, metavar="K")
     s.add_argument("--model", choices=["paper", "exact", "orbit", "linear"], default="paper")

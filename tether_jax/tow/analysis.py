@@ -153,8 +153,7 @@ def _newton_from(params, guesses, model):
     f = lambda q, _: lg.generalised_force_residual(m.lagrangian, m.force, q, jnp.zeros(3))
 
     def one(q0):
-        sol = optx.root_find(f, optx.Newton(rtol=1e-12, atol=1e-12), q0, max_steps=60,
-                             throw=False)
+        sol = optx.root_find(f, optx.Newton(rtol=1e-12, atol=1e-12), q0, max_steps=60, throw=False)
         q = sol.value
         res = jnp.max(jnp.abs(f(q, None)))
         return q, res, sol.result == optx.RESULTS.successful
@@ -180,8 +179,9 @@ def equilibrium_branch(
     def step(q_prev, l1):
         m = make_model(_with_l1(params, l1), model)
         f = lambda q, _: lg.generalised_force_residual(m.lagrangian, m.force, q, jnp.zeros(3))
-        sol = optx.root_find(f, optx.Newton(rtol=1e-12, atol=1e-12), q_prev, max_steps=60,
-                             throw=False)
+        sol = optx.root_find(
+            f, optx.Newton(rtol=1e-12, atol=1e-12), q_prev, max_steps=60, throw=False
+        )
         q = sol.value
         return q, (q, jnp.max(jnp.abs(f(q, None))))
 
@@ -222,8 +222,11 @@ def equilibria(params: TowParams, model: str = "paper") -> dict[str, list[dict]]
     """
     qs, res, _ = _newton_from(params, _guesses(params), model)
     qs, res = np.asarray(_wrap(qs)), np.asarray(res)
-    force_scale = float(np.abs(params.F) * params.l1 + params.orbital_rate**2
-                        * params.total_mass * params.l1**2 + 1e-30)
+    force_scale = float(
+        np.abs(params.F) * params.l1
+        + params.orbital_rate**2 * params.total_mass * params.l1**2
+        + 1e-30
+    )
     found: list[np.ndarray] = []
     for q, r in zip(qs, res, strict=True):
         # accept on the residual: Newton may stop a hair short of its step tolerance
@@ -235,8 +238,9 @@ def equilibria(params: TowParams, model: str = "paper") -> dict[str, list[dict]]
     main, other = [], []
     for q in sorted(found, key=lambda q: (q[1], q[0], q[2])):
         lin = linearise(params, q, model)
-        entry = dict(theta=float(q[0]), alpha=float(q[1]), phi=float(q[2]),
-                     stable=bool(lin.stable))
-        towing = (-np.pi / 2 < q[1] <= np.pi / 2) and abs(q[0]) < np.pi / 2 and abs(q[2]) < np.pi / 2
+        entry = dict(theta=float(q[0]), alpha=float(q[1]), phi=float(q[2]), stable=bool(lin.stable))
+        towing = (
+            (-np.pi / 2 < q[1] <= np.pi / 2) and abs(q[0]) < np.pi / 2 and abs(q[2]) < np.pi / 2
+        )
         (main if towing else other).append(entry)
     return {"equilibria": main, "other_equilibria": other}

@@ -266,12 +266,20 @@ class OrbitTow(AbstractTowModel):
 
     def initial_state(self, angles0, rates0):
         p = self.params
-        q = jnp.concatenate([jnp.stack([p.orbit_radius, jnp.zeros(())]), jnp.asarray(angles0, float)])
-        qd = jnp.concatenate([jnp.stack([jnp.zeros(()), p.orbital_rate]), jnp.asarray(rates0, float)])
+        q = jnp.concatenate(
+            [jnp.stack([p.orbit_radius, jnp.zeros(())]), jnp.asarray(angles0, float)]
+        )
+        qd = jnp.concatenate(
+            [jnp.stack([jnp.zeros(()), p.orbital_rate]), jnp.asarray(rates0, float)]
+        )
         return q, qd
 
 
-MODELS: dict[str, type[AbstractTowModel]] = {"paper": PaperTow, "exact": ExactTow, "orbit": OrbitTow}
+MODELS: dict[str, type[AbstractTowModel]] = {
+    "paper": PaperTow,
+    "exact": ExactTow,
+    "orbit": OrbitTow,
+}
 
 
 def make_model(params: TowParams, model: str = "paper") -> AbstractTowModel:

@@ -1,12 +1,13 @@
 """Parameters of the slosh-tow system (SI units), Table 1 of Aslanov & Yudintsev."""
 
-
 import dataclasses
 
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
+
+from .._validation import format_range
 
 MU_EARTH = 3.986004418e14  # [m^3/s^2]
 DEFAULT_ORBIT_RADIUS = 6_871_000.0  # [m], 500 km above a 6371 km sphere (MODELS.md §1)
@@ -46,7 +47,7 @@ def check_value(name: str, value) -> None:
     v = _concrete(value)
     if v is None:
         return
-    rng = f"{'(' if lo_open else '['}{'-inf' if lo is None else f'{lo:g}'}, {'inf)' if hi is None else f'{hi:g}]'}"
+    rng = format_range(lo, lo_open, hi)
     bad = ~np.isfinite(v)
     if lo is not None:
         bad |= (v <= lo) if lo_open else (v < lo)

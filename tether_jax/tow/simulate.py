@@ -70,8 +70,9 @@ def linear_response(
 
 
 @eqx.filter_jit
-def _simulate(params, angles0, rates0, t_end, n_out, model, rtol, atol, solver, max_steps,
-              throw, progress):
+def _simulate(
+    params, angles0, rates0, t_end, n_out, model, rtol, atol, solver, max_steps, throw, progress
+):
     ts = jnp.linspace(0.0, t_end, n_out)
     if model == "linear":
         m = PaperTow(params)
@@ -81,12 +82,33 @@ def _simulate(params, angles0, rates0, t_end, n_out, model, rtol, atol, solver, 
         radius = jnp.full_like(ts, params.orbit_radius)
         nu = params.orbital_rate * ts
         zero = jnp.zeros((), int)
-        return TowResult(ts, q, qd, tension, radius, nu, jnp.min(tension), jnp.any(tension <= 0),
-                         jnp.all(jnp.isfinite(q)), zero, zero, zero)
+        return TowResult(
+            ts,
+            q,
+            qd,
+            tension,
+            radius,
+            nu,
+            jnp.min(tension),
+            jnp.any(tension <= 0),
+            jnp.all(jnp.isfinite(q)),
+            zero,
+            zero,
+            zero,
+        )
     m = make_model(params, model)
     y0 = m.initial_state(angles0, rates0)
-    sol = integrate(m.vector_field, y0, ts, rtol=rtol, atol=atol, solver=solver,
-                    max_steps=max_steps, throw=throw, progress=progress)
+    sol = integrate(
+        m.vector_field,
+        y0,
+        ts,
+        rtol=rtol,
+        atol=atol,
+        solver=solver,
+        max_steps=max_steps,
+        throw=throw,
+        progress=progress,
+    )
     qs, qds = sol.ys
     tension = jax.vmap(m.tension)(qs, qds)
     if m.n_orbit:
@@ -95,8 +117,17 @@ def _simulate(params, angles0, rates0, t_end, n_out, model, rtol, atol, solver, 
         radius = jnp.full_like(ts, params.orbit_radius)
         nu = params.orbital_rate * ts
     return TowResult(
-        ts, m.angles(qs), m.angles(qds), tension, radius, nu, jnp.min(tension),
-        jnp.any(tension <= 0), sol.success, sol.num_steps, sol.num_accepted_steps,
+        ts,
+        m.angles(qs),
+        m.angles(qds),
+        tension,
+        radius,
+        nu,
+        jnp.min(tension),
+        jnp.any(tension <= 0),
+        sol.success,
+        sol.num_steps,
+        sol.num_accepted_steps,
         sol.num_rejected_steps,
     )
 
@@ -156,5 +187,17 @@ def simulate(
     rates0 = jnp.zeros(3) if rates0 is None else jnp.asarray(rates0, dtype=float)
     if angles0.shape != (3,) or rates0.shape != (3,):
         raise ValueError("`angles0` and `rates0` must have shape (3,): (theta, alpha, phi).")
-    return _simulate(params, angles0, rates0, jnp.asarray(t_end, dtype=float), n_out, model,
-                     rtol, atol, solver, max_steps, throw, progress)
+    return _simulate(
+        params,
+        angles0,
+        rates0,
+        jnp.asarray(t_end, dtype=float),
+        n_out,
+        model,
+        rtol,
+        atol,
+        solver,
+        max_steps,
+        throw,
+        progress,
+    )
