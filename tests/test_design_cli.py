@@ -43,6 +43,10 @@ def test_tiny_deploy_run_writes_outputs(tmp_path, capsys):
     hist = json.loads((out / "history.json").read_text())
     assert len(hist["objective"]) == 3 and len(hist["x"][0]) == 4
     opt = json.loads((out / "optimum.json").read_text())
-    assert opt["optimum"]["objective"] <= opt["start"]["objective"] * (1 + 1e-12)
+    # the best iterate is chosen on the optimiser's own evaluations: exact
+    assert hist["objective"][opt["optimum"]["step"]] <= hist["objective"][0]
+    # re-evaluated through the single-design program (another compiled program: its
+    # adaptive step sequence differs; measured 9e-5 relative at rtol 1e-8 after 3 steps)
+    assert opt["optimum"]["objective"] <= opt["start"]["objective"] * (1 + 1e-3)
     for name in ("history.png", "grid.png", "deployment.png"):
         assert (out / name).stat().st_size > 0

@@ -30,7 +30,7 @@ from jaxtyping import Array, Float
 
 from ..solve import integrate
 from ..tow import TowParams, make_model
-from ._optim import Box, Evaluation, soft_min
+from ._optim import Box, Evaluation, evaluate_design, soft_min
 
 TOW_NAMES = ("l1", "F", "ramp_time", "start_fraction")
 """Names of the tow design variables, in order."""
@@ -355,14 +355,10 @@ def fuel_statistics(x, fuel_masses, *, min_tension: float = 0.5, horizon: float 
     return {"mean_objective": float(np.mean(obj)), "worst_objective": float(np.max(obj)),
             "worst_min_tension": float(np.min(tmin)),
             "fraction_below_min_tension": float(np.mean(tmin < min_tension)),
-            "nominal_objective": float(_call(nominal, jnp.asarray(x, float)).objective)}
+            "nominal_objective": float(evaluate_design(nominal, jnp.asarray(x, float)).objective)}
 
 
 @eqx.filter_jit
 def _batch_runs(problem: TowDesignProblem, x) -> TowRun:
     return jax.vmap(problem.run, in_axes=(None, 0))(x, problem.fuel_masses)
 
-
-@eqx.filter_jit
-def _call(problem, x):
-    return problem(x)
