@@ -6,6 +6,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
 from .. import lagrangian as lg
+from .._config import require_x64
 from ..solve import integrate
 from .models import MODELS, PaperTow, make_model
 from .params import TowParams
@@ -179,6 +180,7 @@ def simulate(
         >>> bool(res.success), res.q.shape
         (True, (3, 3))
     """
+    require_x64()
     if model not in MODEL_NAMES:
         raise ValueError(f"`model` must be one of {list(MODEL_NAMES)}, got {model!r}.")
     if not isinstance(n_out, int) or n_out < 2:
