@@ -277,24 +277,10 @@ def _finish(args, out, title):
         from ..tether._diagnostics import Diagnostics
         from ..tether.plotting import plot_diagnostics
 
-        fields = {
-            k: np.asarray(out[k])
-            for k in (
-                "t",
-                "x",
-                "y",
-                "z",
-                "phi",
-                "d",
-                "density_ratio",
-                "tension_min",
-                "tension_max",
-                "tension_satellite",
-                "tension_capsule",
-                "length",
-                "length_rate",
-            )
-        }
+        # rebuild the diagnostics from the JSON fields (density, length_law and num_points
+        # are filled separately below)
+        derived = ("density", "length_law", "num_points")
+        fields = {k: np.asarray(out[k]) for k in Diagnostics.__annotations__ if k not in derived}
         diag = Diagnostics(
             density=np.asarray(out["density"]),
             length_law=fields["length"],
