@@ -126,8 +126,13 @@ class SmoothKinematicLaw(tt.AbstractDeploymentLaw):
 
 def default_deploy_box() -> Box:
     """Bounds: v0 in [0.5, 3] m/s, v1/v0 in [0.2, 0.95], stage-1 fraction in [0.05, 0.98],
-    brake fraction in [0.005, 0.95]."""
-    return Box(DEPLOY_NAMES, [0.5, 0.2, 0.05, 0.005], [3.0, 0.95, 0.98, 0.95],
+    brake fraction in [0.002, 0.95] (log-scaled).
+
+    The brake-fraction floor keeps the braking stage (``2 fb (l4 - l2) / v1`` seconds) at
+    39 s or longer even at the box's fastest cruise (``v1 = 2.85`` m/s), twice the 20 s
+    smoothing window of :class:`SmoothKinematicLaw`; at the paper's ``v1 = 1`` m/s it is
+    56 m of braking at ``w1 = -0.0089`` m/s^2."""
+    return Box(DEPLOY_NAMES, [0.5, 0.2, 0.05, 0.002], [3.0, 0.95, 0.98, 0.95],
                (False, False, False, True))
 
 
