@@ -21,6 +21,7 @@ Run: ``python experiments/deploy_figures.py --out out/deploy_figures [--quick]``
 
 import argparse
 import csv
+import dataclasses
 import json
 import math
 import pathlib
@@ -33,6 +34,7 @@ import numpy as np
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.environment import ExponentialAtmosphere, GOSTAtmosphere, J2Gravity
 from tether_jax.tether import (
+    Diagnostics,
     OrbitParams,
     chain_diagnostics,
     default_environment,
@@ -43,26 +45,8 @@ from tether_jax.tether import (
 )
 from tether_jax.tether.plotting import plot_diagnostics
 
-jax.config.update("jax_enable_x64", True)
-
 RTOL, ATOL = 1e-10, 1e-9
-FIELDS = (
-    "t",
-    "x",
-    "y",
-    "z",
-    "phi",
-    "d",
-    "density_ratio",
-    "tension_min",
-    "tension_max",
-    "tension_satellite",
-    "tension_capsule",
-    "length",
-    "length_law",
-    "length_rate",
-    "num_points",
-)
+FIELDS = tuple(f.name for f in dataclasses.fields(Diagnostics))  # the CSV columns
 
 
 def _environment(atmosphere: str):

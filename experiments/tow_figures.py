@@ -10,19 +10,16 @@ import argparse
 import json
 import os
 
+import equinox as eqx
 import jax
-
-jax.config.update("jax_enable_x64", True)
-
-import equinox as eqx  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import matplotlib  # noqa: E402
+import jax.numpy as jnp
+import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-import tether_jax as tj  # noqa: E402
+import tether_jax as tj  # noqa: E402  (float64 on at import)
 from tether_jax.tow import TowParams  # noqa: E402
 
 

@@ -1,4 +1,5 @@
 import jax
 
-jax.config.update("jax_enable_x64", True)
+import tether_jax  # noqa: F401  (float64 on at import: tether_jax/_config.py)
+
 jax.config.update("jax_numpy_rank_promotion", "raise")  # silent broadcasting becomes an error

@@ -46,7 +46,7 @@ def test_density_gradients_finite():
     r = jnp.array([[A + 300e3, 1.0, 2.0], [0.0, 0.0, B + 250e3], [0.0, 0.0, -(B + 700e3)]])
     for atm in (env.vallado_atmosphere(),
                 env.ExponentialAtmosphere(rho0=1e-11, h0=300e3, scale_height=50e3)):
-        g = jax.jit(jax.vmap(jax.grad(lambda x: atm.density(x, 0.0))))(r)
+        g = jax.jit(jax.vmap(jax.grad(lambda x, atm=atm: atm.density(x, 0.0))))(r)
         assert bool(jnp.all(jnp.isfinite(g)))
         assert bool(jnp.all(jnp.sum(g * r, axis=-1) < 0))  # density falls outward
 
