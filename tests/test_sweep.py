@@ -1,5 +1,7 @@
 """Sweep engine on a toy damped oscillator: values, padding, compile-once, failures, resume."""
 
+import shutil
+
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
@@ -113,6 +115,52 @@ def test_netcdf_roundtrip_and_grid_view(swept):
     assert float(g["x_final"].sel(zeta=0.1, omega=2.0)) == float(res.dataset["x_final"][6])
 
 
+def test_zarr_output_equals_netcdf(swept, tmp_path):
+    res, out, _ = swept
+    nc = load_sweep(out / "sweep.nc")
+    kwargs = dict(chunk_size=3, progress=False, attrs={"purpose": "test"}, format="zarr")
+    fresh = run_sweep(oscillator_summary, make_batch(), out_dir=tmp_path / "z", **kwargs)
+    assert fresh.path == tmp_path / "z" / "sweep.zarr" and fresh.path.is_dir()
+    assert fresh.n_resumed == 0 and sorted(p.name for p in (tmp_path / "z").iterdir()) == [
+        "chunks",
+        "sweep.json",
+        "sweep.zarr",
+    ]
+    xr.testing.assert_identical(fresh.dataset, res.dataset)
+    xr.testing.assert_identical(load_sweep(fresh.path), nc)
+    xr.testing.assert_identical(load_sweep(tmp_path / "z"), nc)
+    assert load_sweep(fresh.path)["success"].dtype == bool
+
+    # the format is not part of the fingerprint: a netCDF folder finishes again as zarr,
+    # twice (the second time the store is replaced), from its chunks alone
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    for _ in range(2):
+        again = run_sweep(oscillator_summary, make_batch(), out_dir=copy, **kwargs)
+        assert again.n_resumed == again.n_chunks == 3
+        xr.testing.assert_identical(load_sweep(copy / "sweep.zarr"), nc)
+    assert sorted(p.name for p in copy.iterdir()) == [
+        "chunks",
+        "sweep.json",
+        "sweep.nc",
+        "sweep.zarr",
+    ]
+    with pytest.raises(ValueError, match="holds both sweep.nc and sweep.zarr"):
+        load_sweep(copy)
+
+
+def test_load_sweep_refuses_zarr_v2_and_missing(tmp_path):
+    xr.Dataset({"y": (MEMBER, np.ones(2))}).to_zarr(
+        tmp_path / "v2.zarr", zarr_format=2, consolidated=False
+    )
+    with pytest.raises(SweepMismatchError, match="Zarr v2 store; only Zarr v3"):
+        load_sweep(tmp_path / "v2.zarr")
+    with pytest.raises(FileNotFoundError, match="no sweep dataset in"):
+        load_sweep(tmp_path)
+    with pytest.raises(FileNotFoundError, match="no sweep dataset at"):
+        load_sweep(tmp_path / "sweep.nc")
+
+
 def test_resume_recomputes_only_missing_chunks(swept):
     res, out, _ = swept
     (out / "chunks" / "chunk_00001.nc").unlink()
@@ -185,3 +233,8 @@ def test_malformed_inputs_raise(batch, fn, match):
 def test_bad_chunk_size():
     with pytest.raises(ValueError, match="chunk_size"):
         run_sweep(lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)}, chunk_size=0)
+
+
+def test_bad_format():
+    with pytest.raises(ValueError, match="`format` must be 'netcdf' or 'zarr', got 'hdf5'"):
+        run_sweep(lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)}, format="hdf5")

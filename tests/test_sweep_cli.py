@@ -91,6 +91,24 @@ def test_changed_config_on_same_folder_is_refused(tmp_path, capsys):
     assert err.count("\n") == 1
 
 
+def test_format_zarr(tmp_path, capsys):
+    cfg = tmp_path / "a.toml"
+    cfg.write_text(
+        '[sweep]\nmodel = "oscillator"\n[model]\nn_out = 3\n[grid]\nomega = [1.0, 2.0]\n'
+    )
+    out = tmp_path / "out"
+    assert main(["sweep", str(cfg), "--out", str(out), "--quiet", "--format", "zarr"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["dataset"] == str(out / "sweep.zarr") and not (out / "sweep.nc").exists()
+    reference = run_config(load_config(cfg), progress=False).dataset
+    xr.testing.assert_identical(load_sweep(out), reference)
+    with pytest.raises(SystemExit) as e:  # argparse's one-line error
+        main(["sweep", str(cfg), "--out", str(out), "--quiet", "--format", "hdf5"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --format: invalid choice: 'hdf5'" in err and err.count("\n") == 1
+
+
 @pytest.mark.parametrize(
     ("text", "match"),
     [

@@ -1,4 +1,4 @@
-"""``tether-jax sweep CONFIG.toml [--out DIR]``: run a TOML-described sweep.
+"""``tether-jax sweep CONFIG.toml [--out DIR] [--format netcdf|zarr]``: run a TOML sweep.
 
 Prints one JSON object (members, failures, chunks resumed, timings, the dataset path);
 errors in the config are one line naming the key, exit code 2.
@@ -25,7 +25,7 @@ def _sweep(args) -> int:
     if out.exists() and not out.is_dir():
         raise CliError(f"--out: {str(out)!r} exists and is not a folder")
     try:
-        res = run_config(cfg, out_dir=out, progress=not args.quiet)
+        res = run_config(cfg, out_dir=out, progress=not args.quiet, format=args.format)
     except SweepMismatchError as e:
         raise CliError(str(e)) from None
     except ValueError as e:  # a parameter value the model rejects
@@ -58,8 +58,8 @@ def register(subparsers) -> None:
         description=(
             "Run the grid or Monte-Carlo sweep described by CONFIG.toml (schema: "
             "docs/sweeps.md). Finished chunks are written to DIR/chunks/ as they complete; "
-            "rerunning the same command resumes. The dataset is DIR/sweep.nc (netCDF). "
-            "Prints one JSON summary."
+            "rerunning the same command resumes. The dataset is DIR/sweep.nc (netCDF) or, "
+            "with --format zarr, DIR/sweep.zarr (a Zarr v3 store). Prints one JSON summary."
         ),
     )
     p.add_argument("config", metavar="CONFIG.toml", help="sweep configuration (TOML)")
@@ -68,6 +68,13 @@ def register(subparsers) -> None:
         metavar="DIR",
         default=None,
         help="output folder (default: out/sweeps/<config name>)",
+    )
+    p.add_argument(
+        "--format",
+        choices=("netcdf", "zarr"),
+        default="netcdf",
+        help="file format of the final dataset (default: netcdf; chunk files are netCDF "
+        "either way, so a sweep can be resumed or finished in the other format)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_sweep)

@@ -325,12 +325,16 @@ def run_config(
     progress: bool = True,
     devices: Sequence[jax.Device] | None = None,
     partition: str = "auto",
+    format: str = "netcdf",
 ) -> SweepResult:
     """Run the sweep described by ``cfg`` with :func:`tether_jax.studies.run_sweep`.
 
     The varied parameters are the coordinates of the dataset; the fixed ones and the
     options are stored as attributes (``fixed``, ``options``, JSON). Parameter values
-    are checked by the model before anything is compiled.
+    are checked by the model before anything is compiled. ``out_dir``, ``progress``,
+    ``devices``, ``partition`` and ``format`` (``"netcdf"`` or ``"zarr"``, the final
+    dataset's file format) are passed to :func:`~tether_jax.studies.run_sweep`; where
+    and how the results are stored is not part of the config.
 
     Raises:
         ValueError: a parameter value the model rejects (the message names it).
@@ -358,4 +362,5 @@ def run_config(
         progress=progress,
         devices=devices,
         partition=partition,
+        format=format,
     )

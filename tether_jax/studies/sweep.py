@@ -19,7 +19,10 @@ fingerprint of the sweep (batch values, chunk size, function identity). Running 
 same sweep again after an interruption reads the finished chunks back and computes only
 the missing ones; the final dataset is identical to that of an uninterrupted run. A
 different sweep pointed at the same folder is refused (:class:`SweepMismatchError`).
-Only safe formats are read: JSON and netCDF.
+The final dataset is ``sweep.nc`` (netCDF, default) or ``sweep.zarr`` (a Zarr v3 store,
+``format="zarr"``); chunk files are always netCDF, so the format plays no part in
+resuming. Only safe formats are read: JSON, netCDF (HDF5) and Zarr v3 (JSON metadata,
+numeric arrays; Zarr v2 stores, whose object codecs may unpickle, are refused).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import hashlib
 import json
 import math
 import os
+import shutil
 import sys
 import time
 import warnings
@@ -50,6 +54,8 @@ MEMBER = "member"
 
 MANIFEST = "sweep.json"
 DATASET = "sweep.nc"
+DATASETS = {"netcdf": DATASET, "zarr": "sweep.zarr"}
+"""File name of the final dataset in ``out_dir`` for each output ``format``."""
 CHUNK_DIR = "chunks"
 _FORMAT = 1  # bump when the on-disk layout changes: old folders are then refused
 
@@ -76,7 +82,8 @@ class SweepResult:
             every chunk was resumed.
         compile_s: wall time of tracing + compiling the chunk program [s] (0 if none).
         run_s: wall time spent computing chunks after compilation [s].
-        path: the final netCDF file, or ``None`` without ``out_dir``.
+        path: the final dataset (``sweep.nc`` file or ``sweep.zarr`` store), or
+            ``None`` without ``out_dir``.
     """
 
     dataset: Any
@@ -214,15 +221,63 @@ def _atomic_write_dataset(ds, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def _load_dataset(path: Path):
+def _fsync_tree(root: Path) -> None:
+    for dirpath, _, files in os.walk(root):
+        for name in files:
+            fd = os.open(os.path.join(dirpath, name), os.O_RDONLY)
+            try:
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+        fd = os.open(dirpath, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def _atomic_write_zarr(ds, path: Path) -> None:
+    """Write a Zarr v3 store to a temporary folder next to ``path``, then rename it.
+
+    A non-empty folder cannot be renamed over another, so an existing store is first
+    renamed aside and deleted after the new one is in place: a reader sees the old
+    store, nothing, or the new store, never a partial one.
+    """
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    ds.to_zarr(tmp, mode="w-", zarr_format=3, consolidated=False)
+    _fsync_tree(tmp)
+    if path.exists():
+        old = path.with_name(f".{path.name}.old-{os.getpid()}")
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(path, old)
+        os.replace(tmp, path)
+        shutil.rmtree(old)
+    else:
+        os.replace(tmp, path)
+
+
+def _is_zarr_store(path: Path) -> bool:
+    """A Zarr v3 (``zarr.json``) or v2 (``.zgroup``) store; only v3 is read."""
+    return path.is_dir() and any((path / m).is_file() for m in ("zarr.json", ".zgroup"))
+
+
+def _load_dataset(path: Path, remedy: str = "delete it to recompute that chunk"):
     import xarray as xr
 
+    zarr = _is_zarr_store(path)
+    if zarr and not (path / "zarr.json").is_file():
+        raise SweepMismatchError(
+            f"{str(path)!r} is a Zarr v2 store; only Zarr v3 stores are read (the object "
+            f"codecs of v2 may unpickle); {remedy}."
+        )
     try:
+        if zarr:  # zarr_format=3: no pickle codec is registered for it
+            return xr.load_dataset(path, engine="zarr", zarr_format=3, consolidated=False)
         return xr.load_dataset(path, engine="h5netcdf")
     except Exception as e:  # unreadable file: tell the user which one
         raise SweepMismatchError(
-            f"cannot read sweep file {str(path)!r} ({type(e).__name__}: {e}); delete it "
-            "to recompute that chunk."
+            f"cannot read sweep file {str(path)!r} ({type(e).__name__}: {e}); {remedy}."
         ) from None
 
 
@@ -372,6 +427,7 @@ def run_sweep(
     progress: bool = True,
     devices: Sequence[jax.Device] | None = None,
     partition: str = "auto",
+    format: str = "netcdf",
 ) -> SweepResult:
     """Evaluate ``fn`` on every member of ``batch``, chunk by chunk, sharded over devices.
 
@@ -384,7 +440,7 @@ def run_sweep(
             module field, ``"q0"`` for a dict key, ``"params.l1"`` when nested).
         chunk_size: members per compiled call; bounds memory. Padded up to a multiple of
             the device count inside each chunk (the chunk boundaries do not depend on it).
-        out_dir: folder for the chunk files, the manifest and the final ``sweep.nc``;
+        out_dir: folder for the chunk files, the manifest and the final dataset;
             ``None`` keeps everything in memory. Rerunning with the same arguments resumes.
         identity: JSON-serialisable description of what ``fn`` computes (e.g. the
             config); part of the fingerprint, so that a changed function is refused
@@ -401,13 +457,18 @@ def run_sweep(
             back to ``"gspmd"`` with a ``RuntimeWarning`` when the function does not
             compile under ``shard_map`` (as of writing, lineax's solves inside diffrax
             event root-finding do not). Results agree either way (to rounding).
+        format: file format of the final dataset in ``out_dir``: ``"netcdf"`` (default,
+            ``sweep.nc``, via h5netcdf) or ``"zarr"`` (``sweep.zarr``, a Zarr v3 store
+            written to a temporary folder and renamed into place). Chunk files are netCDF
+            either way, so the format is not part of the fingerprint: a sweep may be
+            resumed, or finished again, in the other format.
 
     Returns:
         :class:`SweepResult`.
 
     Raises:
-        ValueError: a malformed batch, ``chunk_size < 1``, or ``fn`` not returning a
-            mapping with ``"success"``.
+        ValueError: a malformed batch, ``chunk_size < 1``, an unknown ``partition`` or
+            ``format``, or ``fn`` not returning a mapping with ``"success"``.
         SweepMismatchError: ``out_dir`` belongs to a different sweep.
 
     Example:
@@ -423,6 +484,8 @@ def run_sweep(
     require_x64()
     if partition not in ("auto", "shard_map", "gspmd"):
         raise ValueError(f"`partition` must be 'auto', 'shard_map' or 'gspmd', got {partition!r}.")
+    if format not in DATASETS:
+        raise ValueError(f"`format` must be 'netcdf' or 'zarr', got {format!r}.")
     if (
         not isinstance(chunk_size, int | np.integer)
         or isinstance(chunk_size, bool)
@@ -459,6 +522,11 @@ def run_sweep(
             chunk_dir.mkdir(parents=True, exist_ok=True)
             for stale in chunk_dir.glob(".chunk_*.tmp-*"):
                 stale.unlink(missing_ok=True)
+            for stale in (*out.glob(".sweep.*.tmp-*"), *out.glob(".sweep.zarr.old-*")):
+                if stale.is_dir():
+                    shutil.rmtree(stale)
+                else:
+                    stale.unlink(missing_ok=True)
             if not (out / MANIFEST).exists():
                 _atomic_write_bytes(
                     out / MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode()
@@ -545,9 +613,12 @@ def run_sweep(
     )
     path = None
     if out is not None:
-        path = out / DATASET
+        path = out / DATASETS[format]
         if writer:
-            _atomic_write_dataset(dataset, path)
+            if format == "zarr":
+                _atomic_write_zarr(dataset, path)
+            else:
+                _atomic_write_dataset(dataset, path)
     return SweepResult(
         dataset=dataset,
         n_failed=n_failed,
@@ -563,11 +634,36 @@ def run_sweep(
 
 
 def load_sweep(path: str | os.PathLike):
-    """Read a sweep dataset written by :func:`run_sweep` (a ``sweep.nc`` or its folder)."""
+    """Read a sweep dataset written by :func:`run_sweep`.
+
+    Args:
+        path: a ``sweep.nc`` file, a ``sweep.zarr`` store, or the sweep's ``out_dir``
+            holding exactly one of them.
+
+    Returns:
+        :class:`xarray.Dataset`, loaded into memory.
+
+    Raises:
+        FileNotFoundError: no dataset at ``path``.
+        ValueError: ``path`` is a folder holding both ``sweep.nc`` and ``sweep.zarr``.
+        SweepMismatchError: the file cannot be read.
+    """
     p = Path(path)
-    if p.is_dir():
-        p = p / DATASET
-    return _load_dataset(p)
+    if p.is_dir() and not _is_zarr_store(p):
+        found = [p / name for name in DATASETS.values() if (p / name).exists()]
+        if not found:
+            raise FileNotFoundError(
+                f"no sweep dataset in {str(p)!r} (looked for {', '.join(DATASETS.values())})."
+            )
+        if len(found) > 1:
+            raise ValueError(
+                f"{str(p)!r} holds both {' and '.join(f.name for f in found)}; pass the one "
+                "to read."
+            )
+        p = found[0]
+    elif not p.exists():
+        raise FileNotFoundError(f"no sweep dataset at {str(p)!r}.")
+    return _load_dataset(p, remedy="rerun the sweep to rewrite it")
 
 
 def unstack_members(dataset, names: Sequence[str] | None = None):
