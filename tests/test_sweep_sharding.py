@@ -1,7 +1,9 @@
-"""The batch axis sharded over 4 forced host devices gives the unsharded results."""
+"""The batch axis sharded over 4 forced host devices, in one process or two, gives the
+unsharded results."""
 
 import json
 import os
+import socket
 import subprocess
 import sys
 import textwrap
@@ -30,11 +32,19 @@ print(json.dumps({"n_devices": auto.n_devices, "jax_devices": jax.device_count()
 """
 
 
+def _env(n_devices: int) -> dict[str, str]:
+    """Environment of a child process with ``n_devices`` forced CPU devices."""
+    return dict(
+        os.environ,
+        XLA_FLAGS=f"--xla_force_host_platform_device_count={n_devices}",
+        JAX_PLATFORMS="cpu",
+        PYTHONUNBUFFERED="1",
+    )
+
+
 def test_sharded_over_four_devices_equals_unsharded(tmp_path):
     out, out_gspmd = tmp_path / "sharded", tmp_path / "gspmd"
-    env = dict(
-        os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4", JAX_PLATFORMS="cpu"
-    )
+    env = _env(4)
     cmd = [
         sys.executable,
         "-c",
@@ -68,3 +78,96 @@ def test_sharded_over_four_devices_equals_unsharded(tmp_path):
     resumed = run_config(cfg, out_dir=out, progress=False)
     assert resumed.n_resumed == resumed.n_chunks == 3
     xr.testing.assert_identical(resumed.dataset, sharded)
+
+
+# The tow, 6 members in chunks of 4 (the second padded from 2), over 2 processes with 2
+# CPU devices each: 4 global devices, one member per device and chunk.
+TOW = {
+    "sweep": {"model": "tow", "chunk_size": 4},
+    "model": {"t_end": 300.0, "n_out": 11},
+    "grid": {"F": [0.3, 2.0], "l1": [30.0, 300.0, 600.0]},
+}
+
+MULTI = """
+import json, sys
+from pathlib import Path
+import jax
+from jax.experimental import multihost_utils
+pid, port, tmp = int(sys.argv[1]), sys.argv[2], Path(sys.argv[3])
+doc = json.loads(sys.argv[4])
+jax.distributed.initialize(f"127.0.0.1:{port}", num_processes=2, process_id=pid)
+from tether_jax.studies import SweepMismatchError, parse_config, run_config
+cfg, out = parse_config(doc), tmp / "out"
+first = run_config(cfg, out_dir=out, progress=True)
+first.dataset.to_netcdf(tmp / f"proc{pid}.nc", engine="h5netcdf")
+multihost_utils.sync_global_devices("dataset saved")
+if pid == 0:
+    (out / "chunks" / "chunk_00001.nc").unlink()
+multihost_utils.sync_global_devices("chunk deleted")
+again = run_config(cfg, out_dir=out, progress=False)
+errors = []
+for other in (  # process 1 runs another sweep, then sees another folder: refused by both
+    (parse_config({**doc, "fixed": {"m3": 100.0 + pid}}), None),
+    (cfg, out if pid == 0 else tmp / "elsewhere"),
+):
+    try:
+        run_config(other[0], out_dir=other[1], progress=False)
+    except SweepMismatchError as e:
+        errors.append(str(e))
+print(json.dumps({"process_count": jax.process_count(), "devices": jax.device_count(),
+                  "n_devices": first.n_devices, "partition": first.partition,
+                  "resumed": [first.n_resumed, again.n_resumed], "errors": errors}))
+"""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_two_processes_after_distributed_initialize_equal_one(tmp_path):
+    port = _free_port()
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", textwrap.dedent(MULTI), str(i), str(port), str(tmp_path)]
+            + [json.dumps(TOW)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=_env(2),
+        )
+        for i in range(2)
+    ]
+    # one process, one device, one member per call: the per-device batch width of the
+    # two-process run, hence the same arithmetic (with chunks of 4 on one device, the
+    # vectorised width changes the rounding: up to 8e-12 relative in max_abs_phi)
+    one = {**TOW, "sweep": {**TOW["sweep"], "chunk_size": 1}}
+    try:
+        plain = run_config(parse_config(one), progress=False)  # while the two compile
+        outputs = [p.communicate(timeout=400) for p in procs]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.communicate()
+    for p, (_, err) in zip(procs, outputs, strict=True):
+        assert p.returncode == 0, err
+    infos = [json.loads(o.strip().splitlines()[-1]) for o, _ in outputs]
+    for info in infos:
+        assert info["process_count"] == 2 and info["devices"] == info["n_devices"] == 4
+        assert info["partition"] == "shard_map"
+        assert info["resumed"] == [0, 1]  # only chunk 1, deleted, was computed again
+        assert "process 1 runs a different sweep" in info["errors"][0]
+        assert "processes see different finished chunks" in info["errors"][1]
+        assert "process 0: [0, 1], process 1: []" in info["errors"][1]
+    # the progress bar is process 0's alone
+    assert "sweep:" in outputs[0][1] and "sweep:" not in outputs[1][1]
+
+    assert plain.n_devices == 1 and bool(plain.dataset["success"].all())
+    written = load_sweep(tmp_path / "out")  # by process 0, chunk 0 resumed
+    for i in range(2):  # what each process returned
+        ds = xr.load_dataset(tmp_path / f"proc{i}.nc", engine="h5netcdf")
+        xr.testing.assert_identical(ds, written)
+    reference = plain.dataset.assign_attrs(fingerprint=written.attrs["fingerprint"])
+    xr.testing.assert_identical(written, reference)  # bit for bit

@@ -23,6 +23,12 @@ The final dataset is ``sweep.nc`` (netCDF, default) or ``sweep.zarr`` (a Zarr v3
 ``format="zarr"``); chunk files are always netCDF, so the format plays no part in
 resuming. Only safe formats are read: JSON, netCDF (HDF5) and Zarr v3 (JSON metadata,
 numeric arrays; Zarr v2 stores, whose object codecs may unpickle, are refused).
+
+After :func:`jax.distributed.initialize` every process runs the same sweep over the
+global devices; each chunk's outputs are gathered to every process, only process 0
+writes files and shows the progress bar, and all processes must see one shared
+``out_dir``. They check before computing that they hold the same sweep and the same
+finished chunks.
 """
 
 from __future__ import annotations
@@ -416,6 +422,36 @@ def _check_manifest(out: Path, manifest: dict[str, Any]) -> None:
         )
 
 
+def _agree_across_processes(fingerprint: str, done: list[bool], out: Path | None) -> None:
+    """Refuse a multi-process run whose processes hold different sweeps or chunk sets.
+
+    Runs before any chunk is computed: processes that disagreed would place different
+    members on their devices, or compute different chunks and wait forever on each other.
+    """
+    if jax.process_count() == 1:
+        return
+    from jax.experimental import multihost_utils
+
+    mine = np.frombuffer(bytes.fromhex(fingerprint), dtype=np.uint8)
+    fps = np.asarray(multihost_utils.process_allgather(mine))
+    for k in range(1, fps.shape[0]):
+        if not np.array_equal(fps[k], fps[0]):
+            raise SweepMismatchError(
+                f"process {k} runs a different sweep (fingerprint {fps[k].tobytes().hex()[:12]}, "
+                f"process 0: {fps[0].tobytes().hex()[:12]}); every process must run the same "
+                "sweep: same batch, chunk size, function and identity."
+            )
+    dones = np.asarray(multihost_utils.process_allgather(np.asarray(done, dtype=np.uint8)))
+    for k in range(1, dones.shape[0]):
+        if not np.array_equal(dones[k], dones[0]):
+            raise SweepMismatchError(
+                f"processes see different finished chunks in {str(out)!r} (process 0: "
+                f"{np.flatnonzero(dones[0]).tolist()}, process {k}: "
+                f"{np.flatnonzero(dones[k]).tolist()}); `out_dir` must be one folder shared "
+                "by all processes."
+            )
+
+
 def run_sweep(
     fn: Callable[[PyTree], Mapping[str, Any]],
     batch: PyTree,
@@ -442,11 +478,13 @@ def run_sweep(
             the device count inside each chunk (the chunk boundaries do not depend on it).
         out_dir: folder for the chunk files, the manifest and the final dataset;
             ``None`` keeps everything in memory. Rerunning with the same arguments resumes.
+            With several processes (:func:`jax.distributed.initialize`) it must be one
+            folder shared by all; only process 0 writes.
         identity: JSON-serialisable description of what ``fn`` computes (e.g. the
             config); part of the fingerprint, so that a changed function is refused
             on resume. Stored in the dataset attribute ``identity``.
         attrs: extra dataset attributes (numbers or strings; other values become JSON).
-        progress: show a tqdm bar over chunks on stderr.
+        progress: show a tqdm bar over chunks on stderr (process 0 only).
         devices: devices to shard over; default all (:func:`default_devices`).
         partition: how a chunk is split over several devices. ``"shard_map"``: each
             device runs its own vmapped function on its slice (no communication, so an
@@ -469,7 +507,8 @@ def run_sweep(
     Raises:
         ValueError: a malformed batch, ``chunk_size < 1``, an unknown ``partition`` or
             ``format``, or ``fn`` not returning a mapping with ``"success"``.
-        SweepMismatchError: ``out_dir`` belongs to a different sweep.
+        SweepMismatchError: ``out_dir`` belongs to a different sweep, or the processes
+            of a multi-process run disagree on the sweep or its finished chunks.
 
     Example:
         >>> import jax.numpy as jnp
@@ -552,6 +591,7 @@ def run_sweep(
                     )
                 results[i] = {k: ds[k].values for k in ds.data_vars}
                 n_resumed += 1
+    _agree_across_processes(fingerprint, [r is not None for r in results], out)
 
     run_s = 0.0
     bar = tqdm(
@@ -559,7 +599,7 @@ def run_sweep(
         initial=n_resumed,
         unit="chunk",
         desc="sweep",
-        disable=not progress,
+        disable=not (progress and writer),
         file=sys.stderr,
         dynamic_ncols=True,
     )
@@ -619,6 +659,10 @@ def run_sweep(
                 _atomic_write_zarr(dataset, path)
             else:
                 _atomic_write_dataset(dataset, path)
+        if jax.process_count() > 1:  # return only once the dataset is on disk
+            from jax.experimental import multihost_utils
+
+            multihost_utils.sync_global_devices(f"tether_jax sweep {fingerprint} written")
     return SweepResult(
         dataset=dataset,
         n_failed=n_failed,
