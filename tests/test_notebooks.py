@@ -23,3 +23,13 @@ def test_notebook_executes(path, tmp_path):
         if o.get("output_type") == "error"
     ]
     assert not errors
+
+
+def test_notebooks_are_stored_without_outputs():
+    """The repository keeps the notebooks without outputs (README: Layout)."""
+    assert len(NOTEBOOKS) == 3
+    for path in NOTEBOOKS:
+        nb = nbformat.read(path, as_version=4)
+        stored = [i for i, c in enumerate(nb.cells)
+                  if c.cell_type == "code" and (c.get("outputs") or c.get("execution_count"))]
+        assert not stored, f"{path.name}: cells {stored} carry outputs; clear them"
