@@ -10,7 +10,7 @@ fresh validation sample of fuel masses. Writes ``tow_nominal.json``, ``tow_robus
 ``summary.json`` and figures to ``--out``.
 
     python experiments/design_tow.py [--out out/design_tow] [--steps 100]
-        [--robust-steps 40] [--members 4] [--validation 16] [--grid-points 3]
+        [--robust-steps 120] [--members 4] [--validation 16] [--grid-points 3]
 """
 
 import argparse
@@ -47,7 +47,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/design_tow")
     ap.add_argument("--steps", type=int, default=100)
-    ap.add_argument("--robust-steps", type=int, default=40)
+    ap.add_argument("--robust-steps", type=int, default=120)
     ap.add_argument("--members", type=int, default=4, help="fuel masses inside the loss")
     ap.add_argument("--validation", type=int, default=16, help="fresh fuel masses")
     ap.add_argument("--grid-points", type=int, default=3)
