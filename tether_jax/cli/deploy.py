@@ -7,6 +7,7 @@ values (SI units, degrees as named); an unknown key is an error (exit 2).
 """
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -393,23 +394,9 @@ def run_deployed(args) -> int:
 def _collect(res, diag, extra):
     import numpy as np
 
-    keys = (
-        "t",
-        "length",
-        "length_rate",
-        "x",
-        "y",
-        "z",
-        "phi",
-        "d",
-        "density",
-        "density_ratio",
-        "tension_min",
-        "tension_max",
-        "tension_satellite",
-        "tension_capsule",
-    )
-    out = {k: np.asarray(getattr(diag, "t" if k == "t" else k)) for k in keys}
+    # every diagnostics series except the law's length (JSON: length_rate and the error)
+    out = {f.name: np.asarray(getattr(diag, f.name)) for f in dataclasses.fields(diag)
+           if f.name != "length_law"}
     ins = np.asarray(res.insertion_times)
     min_t = min(float(res.min_tension), float(np.min(out["tension_min"])))
     if not math.isfinite(min_t):
@@ -420,7 +407,6 @@ def _collect(res, diag, extra):
         slack=bool(not min_t > 0.0),
         max_length_error=float(max(float(res.max_length_error), float(np.max(lerr)))),
         min_tension=min_t,
-        num_points=np.asarray(diag.num_points),
         num_steps=int(res.num_steps),
         success=bool(res.success),
     )
