@@ -4,8 +4,9 @@
   slosh tow, minimising the debris oscillation subject to a minimum tension; nominal and
   robust (Monte-Carlo over the fuel mass inside the loss).
 - :mod:`tether_jax.design.deploy`: the scenario-1 deployment law (consistent with (23) by
-  construction), minimising the post-deployment libration subject to a minimum tension on
-  the two-body model, verified on the N-mass chain with bead insertion.
+  construction) or scenario 2's stage-1 tension T0 and brake fraction, minimising the
+  post-deployment libration subject to a minimum tension on the two-body model, verified
+  on the N-mass chain with bead insertion.
 
 Shared machinery: :class:`Box` (bounds by reparametrisation), :func:`soft_min`,
 :func:`optimise` (compiled value-and-Jacobian plus a small optax step),
@@ -27,15 +28,22 @@ from ._optim import objective_and_constraints as objective_and_constraints
 from ._optim import optimise as optimise
 from ._optim import soft_min as soft_min
 from .deploy import DEPLOY_NAMES as DEPLOY_NAMES
+from .deploy import TENSION_NAMES as TENSION_NAMES
 from .deploy import DeployDesignProblem as DeployDesignProblem
 from .deploy import DeployRun as DeployRun
+from .deploy import SmoothKinematicLaw as SmoothKinematicLaw
+from .deploy import SmoothTensionLaw as SmoothTensionLaw
 from .deploy import default_deploy_box as default_deploy_box
+from .deploy import default_tension_box as default_tension_box
 from .deploy import deploy_report as deploy_report
 from .deploy import deployment_summary as deployment_summary
 from .deploy import design_from_law as design_from_law
 from .deploy import law_from_design as law_from_design
 from .deploy import libration_measure as libration_measure
 from .deploy import paper_deploy_design as paper_deploy_design
+from .deploy import paper_tension_design as paper_tension_design
+from .deploy import tension_design_from_law as tension_design_from_law
+from .deploy import tension_law_from_design as tension_law_from_design
 from .deploy import verify_deployment as verify_deployment
 from .tow import TOW_NAMES as TOW_NAMES
 from .tow import RampedTow as RampedTow
