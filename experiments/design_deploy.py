@@ -4,10 +4,11 @@ Design (v0, v1/v0, stage-1 fraction, brake fraction), consistent with (23) by
 construction, minimising the time-mean of phi^2 over one orbit after deployment on the
 two-body model, subject to a tension >= T_min throughout; the paper's law is the
 baseline and the start. The optimum and the baseline are re-run on the N-mass model with
-bead insertion. Writes ``deploy.json``, ``summary.json`` and figures to ``--out``.
+bead insertion. ``--scenario 2`` designs scenario 2's stage-1 tension T0 and brake
+fraction instead. Writes ``deploy.json``, ``summary.json`` and figures to ``--out``.
 
     python experiments/design_deploy.py [--out out/design_deploy] [--steps 60]
-        [--n-max 10] [--grid-points 3]
+        [--n-max 10] [--grid-points 3] [--scenario 1|2] [--x0 X [X ...]]
     python experiments/design_deploy.py --gradient-study [--out DIR]   # AD vs FD over rtol, h
 """
 
@@ -75,28 +76,34 @@ def main(argv=None):
     ap.add_argument("--grid-points", type=int, default=3)
     ap.add_argument("--min-tension", type=float, default=0.02)
     ap.add_argument("--window", type=float, default=5400.0)
+    ap.add_argument("--scenario", choices=("1", "2"), default="1")
+    ap.add_argument("--x0", type=float, nargs="+", default=None,
+                    help="start design (default: the paper's law of the scenario)")
     ap.add_argument("--gradient-study", action="store_true",
-                    help="only the AD-vs-FD study over rtol and FD step (gradient_study.json)")
+                    help="only the AD-vs-FD study over rtol and FD step (gradient_study.json; "
+                         "scenario 1)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.gradient_study:
         gradient_study(out)
         return
-    rep = deploy_report(steps=args.steps, min_tension=args.min_tension, window=args.window,
-                        grid_points=args.grid_points, verify_n_max=args.n_max)
+    rep = deploy_report(scenario=args.scenario, steps=args.steps,
+                        min_tension=args.min_tension, window=args.window,
+                        grid_points=args.grid_points, verify_n_max=args.n_max, x0=args.x0)
     (out / "deploy.json").write_text(json.dumps(_jsonable(rep), indent=1))
     for name, fig in (("history.png", plot_history(rep, "deployment design")[0]),
                       ("grid.png", plot_grid(rep, "deployment design")[0])):
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
-    prob = DeployDesignProblem(min_tension=args.min_tension, window=args.window)
+    prob = DeployDesignProblem(min_tension=args.min_tension, window=args.window,
+                               scenario=args.scenario)
     run = _run_n  # the programs deploy_report compiled
     runs = {}
     for name in ("baseline", "optimum"):
         for n in (2, args.n_max):
             runs[f"{name}, N = {n}"] = run(prob, jnp.asarray(rep[name]["x"]), n)
-    fig, _ = plot_deploy_runs(runs, args.min_tension, "scenario-1 law design")
+    fig, _ = plot_deploy_runs(runs, args.min_tension, f"scenario-{args.scenario} law design")
     fig.savefig(out / "deployment.png", dpi=110)
     summary = {k: rep[k] for k in ("baseline", "optimum", "improvement", "laws", "two_body",
                                    "n_mass")}

@@ -15,6 +15,7 @@ from tether_jax.cli import main
     (["optimise", "tow", "--grid-points", "1"], "--grid-points must be >= 2"),
     (["optimise", "deploy", "--verify-n-max", "2"], "--verify-n-max must be 0"),
     (["optimise", "tow", "--min-tension", "-1"], "--min-tension must be in"),
+    (["optimise", "tow", "--scenario", "2"], "--scenario applies to `optimise deploy` only"),
 ])
 def test_bad_arguments_exit_2_with_one_line(argv, message, capsys):
     with pytest.raises(SystemExit) as e:
@@ -32,16 +33,20 @@ def test_unknown_target_is_rejected(capsys):
 
 
 @pytest.mark.slow
-def test_tiny_deploy_run_writes_outputs(tmp_path, capsys):
+@pytest.mark.parametrize("scenario, n_vars", [("1", 4), ("2", 2)])
+def test_tiny_deploy_run_writes_outputs(scenario, n_vars, tmp_path, capsys):
     out = tmp_path / "opt"
-    code = main(["optimise", "deploy", "--steps", "3", "--no-check", "--grid-points", "2",
-                 "--verify-n-max", "0", "--window", "600", "--out", str(out), "--json"])
+    code = main(["optimise", "deploy", "--scenario", scenario, "--steps", "3", "--no-check",
+                 "--grid-points", "2", "--verify-n-max", "0", "--window", "600",
+                 "--out", str(out), "--json"])
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
-    # 2 points per axis plus the centre itself: 3 values on each of the 4 axes
-    assert summary["grid"]["members"] == 3**4 and summary["gradient_check_max_rel_error"] is None
+    # 2 points per axis plus the centre itself: 3 values on each axis
+    assert summary["grid"]["members"] == 3**n_vars
+    assert summary["gradient_check_max_rel_error"] is None
+    assert summary["problem"]["scenario"] == scenario
     hist = json.loads((out / "history.json").read_text())
-    assert len(hist["objective"]) == 3 and len(hist["x"][0]) == 4
+    assert len(hist["objective"]) == 3 and len(hist["x"][0]) == n_vars
     opt = json.loads((out / "optimum.json").read_text())
     # the best iterate is chosen on the optimiser's own evaluations: exact
     assert hist["objective"][opt["optimum"]["step"]] <= hist["objective"][0]

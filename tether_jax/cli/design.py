@@ -3,8 +3,9 @@
 ``tow``: tether length, thrust and a smooth thrust ramp minimising the time-mean of
 theta^2 + alpha^2 + phi^2 from the paper's initial attitude, tension >= --min-tension
 (``--robust M``: objective averaged over M fuel masses drawn in [10, 1000] kg).
-``deploy``: the scenario-1 law minimising the post-deployment libration phi on the
-two-body model, tension >= --min-tension, verified on the N-mass chain.
+``deploy``: the scenario-1 law (``--scenario 2``: scenario 2's stage-1 tension T0 and
+brake fraction) minimising the post-deployment libration phi on the two-body model,
+tension >= --min-tension, verified on the N-mass chain.
 Each run checks the gradient against central differences at the start, optimises, and
 confirms the optimum on a vmapped grid. ``--out DIR`` writes ``optimum.json`` (everything
 but the per-step history), ``history.json`` and PNG figures.
@@ -47,6 +48,9 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="tow --robust: PRNG seed (default 0)")
     p.add_argument("--window", type=finite_float("--window", 0.0, lo_open=True),
                    default=5400.0, help="deploy: post-deployment window [s] (default 5400)")
+    p.add_argument("--scenario", choices=("1", "2"), default=None,
+                   help="deploy: the law designed, 1 (kinematic, the default) or 2 (stage 1 "
+                        "at tension T0)")
     p.add_argument("--verify-n-max", type=int, default=10,
                    help="deploy: N_max of the N-mass check (0: skip; default 10)")
     p.set_defaults(func=run_optimise)
@@ -61,6 +65,8 @@ def _validate(args) -> None:
         raise CliError(f"--robust must be 0 (nominal) or >= 2 fuel members, got {args.robust}")
     if args.target == "deploy" and args.robust:
         raise CliError("--robust applies to `optimise tow` only")
+    if args.target == "tow" and args.scenario is not None:
+        raise CliError("--scenario applies to `optimise deploy` only")
     if args.verify_n_max not in (0,) and args.verify_n_max < 3:
         raise CliError(f"--verify-n-max must be 0 (skip) or >= 3, got {args.verify_n_max}")
     if args.out:
@@ -104,6 +110,8 @@ def _write(args, rep: dict, runs: dict, min_tension: float) -> list[str]:
     dump("optimum.json", {k: v for k, v in rep.items() if k != "history"})
     dump("history.json", {"names": rep["names"], **rep["history"]})
     title = f"optimise {args.target}"
+    if args.target == "deploy":
+        title += f" (scenario {args.scenario or '1'})"
     figs = {"history.png": plotting.plot_history(rep, title)[0],
             "grid.png": plotting.plot_grid(rep, title)[0]}
     if args.target == "tow":
@@ -147,7 +155,8 @@ def run_optimise(args) -> int:
         from ..design.deploy import _run_n
 
         T_min = 0.02 if args.min_tension is None else args.min_tension
-        rep = design.deploy_report(steps=args.steps or 60, min_tension=T_min,
+        scenario = args.scenario or "1"
+        rep = design.deploy_report(scenario=scenario, steps=args.steps or 60, min_tension=T_min,
                                    window=args.window, learning_rate=args.learning_rate or 0.05,
                                    grid_points=args.grid_points,
                                    grid_half_width=args.grid_half_width,
@@ -156,7 +165,8 @@ def run_optimise(args) -> int:
         runs = {}
         if args.out:
             # the programs deploy_report compiled (two-body and N-mass runs) are reused
-            prob = design.DeployDesignProblem(min_tension=T_min, window=args.window)
+            prob = design.DeployDesignProblem(min_tension=T_min, window=args.window,
+                                              scenario=scenario)
             for name in ("baseline", "optimum"):
                 runs[f"{name} (2-body)"] = _run_n(prob, jnp.asarray(rep[name]["x"]), 2)
             if args.verify_n_max:
@@ -173,7 +183,7 @@ def run_optimise(args) -> int:
         gc = summary["gradient_check_max_rel_error"]
         print(f"optimise {args.target}: objective {rep['baseline']['objective']:.5g} (paper) -> "
               f"{rep['optimum']['objective']:.5g} (x{rep['improvement']:.3g}) at {xo}; "
-              f"constraint g = {rep['optimum']['constraints'][0]:.3g}; "
+              f"constraint g = {max(rep['optimum']['constraints']):.3g}; "
               f"gradient check rel. error = {'skipped' if gc is None else f'{gc:.2e}'}; "
               f"grid ({summary['grid']['members']} points) confirmed = "
               f"{summary['grid']['confirmed']}")
