@@ -7,7 +7,7 @@ baseline and the start. The optimum and the baseline are re-run on the N-mass mo
 bead insertion. ``--scenario 2`` designs scenario 2's stage-1 tension T0 and brake
 fraction instead. Writes ``deploy.json``, ``summary.json`` and figures to ``--out``.
 
-    python experiments/design_deploy.py [--out out/design_deploy] [--steps 60]
+    python experiments/design_deploy.py [--out out/design_deploy] [--steps 300]
         [--n-max 10] [--grid-points 3] [--scenario 1|2] [--x0 X [X ...]]
     python experiments/design_deploy.py --gradient-study [--out DIR]   # AD vs FD over rtol, h
 """
@@ -21,25 +21,12 @@ import matplotlib
 matplotlib.use("Agg")
 import jax.numpy as jnp
 import matplotlib.pyplot as plt
+from _common import jsonable
 
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.design import DeployDesignProblem, deploy_report
 from tether_jax.design.deploy import _run_n
 from tether_jax.design.plotting import plot_deploy_runs, plot_grid, plot_history
-
-
-def _jsonable(obj):
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray | np.generic):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 def gradient_study(out: Path, rtols=(1e-9, 1e-11), rel_steps=(1e-3, 1e-4, 1e-5, 1e-6)):
@@ -65,13 +52,13 @@ def gradient_study(out: Path, rtols=(1e-9, 1e-11), rel_steps=(1e-3, 1e-4, 1e-5, 
                          "constraint_rel_error": float(np.max(per[1]))})
             print(f"rtol {rtol:g} h {h:g}: objective {np.array2string(per[0], precision=2)}, "
                   f"constraint {np.max(per[1]):.2e}", flush=True)
-    (out / "gradient_study.json").write_text(json.dumps(_jsonable(rows), indent=1))
+    (out / "gradient_study.json").write_text(json.dumps(jsonable(rows), indent=1))
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/design_deploy")
-    ap.add_argument("--steps", type=int, default=60)
+    ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--n-max", type=int, default=10)
     ap.add_argument("--grid-points", type=int, default=3)
     ap.add_argument("--min-tension", type=float, default=0.02)
@@ -91,7 +78,7 @@ def main(argv=None):
     rep = deploy_report(scenario=args.scenario, steps=args.steps,
                         min_tension=args.min_tension, window=args.window,
                         grid_points=args.grid_points, verify_n_max=args.n_max, x0=args.x0)
-    (out / "deploy.json").write_text(json.dumps(_jsonable(rep), indent=1))
+    (out / "deploy.json").write_text(json.dumps(jsonable(rep), indent=1))
     for name, fig in (("history.png", plot_history(rep, "deployment design")[0]),
                       ("grid.png", plot_grid(rep, "deployment design")[0])):
         fig.savefig(out / name, dpi=110)
@@ -110,8 +97,8 @@ def main(argv=None):
     summary["gradient_check_rel_error"] = rep["gradient_check"]["max_rel_error"]
     summary["grid"] = {k: rep["grid"][k] for k in ("confirmed", "best_objective",
                                                    "centre_objective")}
-    (out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=1))
-    print(json.dumps(_jsonable(summary), indent=1))
+    (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1))
+    print(json.dumps(jsonable(summary), indent=1))
 
 
 if __name__ == "__main__":

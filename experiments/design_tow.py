@@ -23,24 +23,11 @@ matplotlib.use("Agg")
 import equinox as eqx
 import jax.numpy as jnp
 import matplotlib.pyplot as plt
+from _common import jsonable
 
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.design import TowDesignProblem, tow_report
 from tether_jax.design.plotting import plot_grid, plot_history, plot_tow_runs
-
-
-def _jsonable(obj):
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray | np.generic):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 def main(argv=None):
@@ -63,7 +50,7 @@ def main(argv=None):
                         validation_members=args.validation, x0=nominal["optimum"]["x"],
                         compare={"nominal_optimum": nominal["optimum"]["x"]}, **common)
     for name, rep in (("nominal", nominal), ("robust", robust)):
-        (out / f"tow_{name}.json").write_text(json.dumps(_jsonable(rep), indent=1))
+        (out / f"tow_{name}.json").write_text(json.dumps(jsonable(rep), indent=1))
         for fig_name, fig in ((f"history_{name}.png", plot_history(rep, f"tow {name}")[0]),
                               (f"grid_{name}.png", plot_grid(rep, f"tow {name}")[0])):
             fig.savefig(out / fig_name, dpi=110)
@@ -85,8 +72,8 @@ def main(argv=None):
         "fine_check": {"nominal": nominal["fine_check"], "robust": robust["fine_check"]},
         "robust_optimum": robust["optimum"], "validation": robust["validation"],
     }
-    (out / "summary.json").write_text(json.dumps(_jsonable(summary), indent=1))
-    print(json.dumps(_jsonable(summary), indent=1))
+    (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1))
+    print(json.dumps(jsonable(summary), indent=1))
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ def register(subparsers) -> None:
                               description=__doc__.splitlines()[0])
     p.add_argument("target", choices=("tow", "deploy"), help="what to design")
     p.add_argument("--steps", type=int, default=None,
-                   help="optimiser steps (default: tow 100, deploy 60)")
+                   help="optimiser steps (default: tow 100, deploy 300)")
     p.add_argument("--out", default=None, metavar="DIR", help="write JSON and PNG figures here")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--min-tension", type=finite_float("--min-tension", 0.0, lo_open=True),
@@ -156,7 +156,7 @@ def run_optimise(args) -> int:
 
         T_min = 0.02 if args.min_tension is None else args.min_tension
         scenario = args.scenario or "1"
-        rep = design.deploy_report(scenario=scenario, steps=args.steps or 60, min_tension=T_min,
+        rep = design.deploy_report(scenario=scenario, steps=args.steps or 300, min_tension=T_min,
                                    window=args.window, learning_rate=args.learning_rate or 0.05,
                                    grid_points=args.grid_points,
                                    grid_half_width=args.grid_half_width,

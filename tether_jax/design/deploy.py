@@ -476,7 +476,7 @@ def _run_n(problem: DeployDesignProblem, x, n_max: int) -> DeployRun:
 def deploy_report(
     *,
     scenario: str = "1",
-    steps: int = 60,
+    steps: int = 300,
     min_tension: float = 0.02,
     window: float = 5400.0,
     learning_rate: float = 0.05,
