@@ -162,3 +162,14 @@ def test_tension_problem_rejects_bad_input(tension_problem):
         tension_problem.law(jnp.asarray(paper_deploy_design()))
     with pytest.raises(ValueError, match="T0 must be > 0"):
         tension_law_from_design(jnp.asarray([-0.01, 0.05]))
+    with pytest.raises(ValueError, match="stage1_horizon"):
+        DeployDesignProblem(scenario="2", stage1_horizon=float("inf"))
+    with pytest.raises(ValueError, match="smoothing"):
+        DeployDesignProblem(scenario="2", smoothing=0.0)
+    for fb in (0.0, 1.0):  # no braking length / no cruise: named, not a NaN or a w1 error
+        with pytest.raises(ValueError, match=r"brake_fraction. must lie in \(0, 1\)"):
+            tension_law_from_design(jnp.asarray([0.025, fb]))
+    x = paper_deploy_design()
+    x[1] = 1.2
+    with pytest.raises(ValueError, match=r"cruise_ratio. must lie in \(0, 1\)"):
+        law_from_design(jnp.asarray(x))

@@ -77,11 +77,25 @@ def law_from_design(x: Float[Array, " 4"], *, l0=1.0, l2=3000.0, l4=31000.0):
         (-0.0013, -0.001)
     """
     v0, ratio, f1, fb = x[0], x[1], x[2], x[3]
+    _check_fractions(("cruise_ratio", ratio), ("stage1_fraction", f1), ("brake_fraction", fb))
     v1 = ratio * v0
     t1 = 2.0 * f1 * (l2 - l0) / (v0 + v1)
     w0 = (v1 - v0) / t1
     w1 = -(v1 * v1) / (2.0 * fb * (l4 - l2))
     return tt.KinematicLaw(l0=l0, v0=v0, w0=w0, v1=v1, w1=w1, l2=l2, l4=l4)
+
+
+def _check_fractions(*named) -> None:
+    """Raise if a concrete design fraction lies outside the open interval (0, 1) (traced
+    values pass: the :class:`Box` keeps the optimiser's designs inside)."""
+    for name, v in named:
+        try:
+            f = float(v)
+        except (jax.errors.ConcretizationTypeError, jax.errors.TracerArrayConversionError,
+                TypeError):
+            continue
+        if not 0.0 < f < 1.0:
+            raise ValueError(f"design `{name}` must lie in (0, 1), got {f!r}.")
 
 
 def paper_tension_design() -> np.ndarray:
@@ -110,6 +124,7 @@ def tension_law_from_design(x: Float[Array, " 2"], *, l0=1.0, v0=1.0, v1=1.0, l2
         >>> round(float(law.tension), 6), round(float(law.w1), 6)
         (0.025, -0.001)
     """
+    _check_fractions(("brake_fraction", x[1]))
     w1 = -(v1 * v1) / (2.0 * x[1] * (l4 - l2))
     return tt.TensionLaw(tension=x[0], l0=l0, v0=v0, v1=v1, w1=w1, l2=l2, l4=l4)
 
@@ -305,9 +320,11 @@ class DeployDesignProblem(eqx.Module):
     (hence the output grid) depends on the stage-1 event, so each run first solves up to
     ``stage1_horizon`` to find ``t1``, ``l1`` (differentiable through the event), then the
     whole deployment on the grid built from them. The stage-1 tension is exactly ``T0``,
-    so the constraint's soft-min runs over ``T0`` once plus the grid tensions after stage
-    1 (with every stage-1 grid point in it, the soft-min's ``s log k`` margin would
-    change by a step each time a grid point crossed ``t1``). A run whose stage 1 has not
+    so on the two-body model (``n_max = 2``) the constraint's soft-min runs over ``T0``
+    once plus the grid tensions after stage 1 (with every stage-1 grid point in it, the
+    soft-min's ``s log k`` margin would change by a step each time a grid point crossed
+    ``t1``); with more points beads may be inserted during stage 1, the other segments'
+    tensions differ from ``T0``, and the soft-min runs over the whole grid. A run whose stage 1 has not
     ended by ``stage1_horizon`` is a failure (``success = False``, objective ``inf``).
 
     Attributes:
@@ -344,8 +361,11 @@ class DeployDesignProblem(eqx.Module):
             raise ValueError(f"`min_tension` must be > 0, got {min_tension}.")
         if not window > 0:
             raise ValueError(f"`window` must be > 0, got {window}.")
-        if not stage1_horizon > 0:
-            raise ValueError(f"`stage1_horizon` must be > 0 [s], got {stage1_horizon}.")
+        if not (np.isfinite(stage1_horizon) and stage1_horizon > 0):
+            raise ValueError(f"`stage1_horizon` must be finite and > 0 [s], "
+                             f"got {stage1_horizon}.")
+        if not (np.isfinite(smoothing) and smoothing > 0):
+            raise ValueError(f"`smoothing` must be finite and > 0 [s], got {smoothing}.")
         for name, v, lo in (("n_deploy", n_deploy, 2), ("n_post", n_post, 2), ("n_max", n_max, 2)):
             if not isinstance(v, int) or v < lo:
                 raise ValueError(f"`{name}` must be an int >= {lo}, got {v!r}.")
@@ -421,9 +441,9 @@ class DeployDesignProblem(eqx.Module):
     def __call__(self, x: Float[Array, " vars"]) -> Evaluation:
         r = self.run(x)
         objective = libration_measure(r)
-        if self.scenario == "1":
+        if self.scenario == "1" or self.n_max > 2:
             t_low = soft_min(r.tension_min, self.softness)
-        else:
+        else:  # two-body stage 1: the one segment's tension is T0 itself
             after = jnp.where(r.stage1, jnp.inf, r.tension_min)
             t_low = soft_min(jnp.concatenate([x[:1], after]), self.softness)
         g = (self.min_tension - t_low) / self.min_tension
