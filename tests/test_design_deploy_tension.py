@@ -2,6 +2,7 @@
 its smoothing (both scenarios), the box, bad input, and the gradient against central
 differences."""
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -102,6 +103,12 @@ def test_tension_box_keeps_stage1_finite(tension_problem):
         ev = evaluate_design(tension_problem, jnp.asarray(x))
         assert bool(ev.success) and np.isfinite(float(ev.objective)), x
     ev = evaluate_design(tension_problem, jnp.asarray([0.030, 0.05]))
+    assert not bool(ev.success) and float(ev.objective) == np.inf
+    assert np.all(np.isfinite(np.asarray(ev.constraints)))
+    # the paper's T0 ends stage 1 at t1 = 2192 s: a 2000 s first solve misses it, and the
+    # run fails even though the second solve (on the placeholder grid) would find t1
+    short = eqx.tree_at(lambda p: p.stage1_horizon, tension_problem, jnp.asarray(2000.0))
+    ev = evaluate_design(short, jnp.asarray(paper_tension_design()))
     assert not bool(ev.success) and float(ev.objective) == np.inf
 
 
