@@ -79,8 +79,8 @@ def test_changed_config_on_same_folder_is_refused(tmp_path, capsys):
         '[sweep]\nmodel = "oscillator"\n[model]\nn_out = 3\n[grid]\nomega = [1.0, 2.0]\n'
     )
     out = tmp_path / "out"
-    assert main(["sweep", str(cfg), "--out", str(out), "--quiet"]) == 0
-    report = json.loads(capsys.readouterr().out)
+    assert main(["sweep", str(cfg), "--out", str(out), "--quiet", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)  # --json: the same one object
     assert report["n_members"] == 2 and Path(report["dataset"]).exists()
     cfg.write_text(
         '[sweep]\nmodel = "oscillator"\n[model]\nn_out = 3\n[grid]\nomega = [1.0, 3.0]\n'

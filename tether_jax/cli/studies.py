@@ -77,4 +77,9 @@ def register(subparsers) -> None:
         "either way, so a sweep can be resumed or finished in the other format)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="accepted as for the other commands; the summary is always one JSON object",
+    )
     p.set_defaults(func=_sweep)
