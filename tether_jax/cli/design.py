@@ -36,9 +36,10 @@ def register(subparsers) -> None:
     p.add_argument("--grid-half-width", type=finite_float("--grid-half-width", 0.0, 1.0,
                                                           lo_open=True), default=0.05,
                    help="grid half-width as a fraction of each bound range (default 0.05)")
-    p.add_argument("--grid-vmap", action="store_true",
-                   help="evaluate the grid with one vmapped program (an extra compilation; "
-                        "default: one by one with the already compiled single-design program)")
+    p.add_argument("--grid-sequential", action="store_true",
+                   help="evaluate the grid one design at a time with the already compiled "
+                        "single-design program (default: one vmapped program, compiled once "
+                        "more)")
     p.add_argument("--no-check", action="store_true",
                    help="skip the finite-difference gradient check")
     p.add_argument("--horizon", type=finite_float("--horizon", 0.0, lo_open=True),
@@ -141,7 +142,7 @@ def run_optimise(args) -> int:
                                 learning_rate=args.learning_rate or 0.1,
                                 grid_points=args.grid_points,
                                 grid_half_width=args.grid_half_width, check=not args.no_check,
-                                grid_vmap=args.grid_vmap, keep_runs=True)
+                                grid_vmap=not args.grid_sequential, keep_runs=True)
         fine_runs = rep.pop("runs")
         runs = {}
         if args.out and not args.robust:
@@ -161,7 +162,7 @@ def run_optimise(args) -> int:
                                    grid_points=args.grid_points,
                                    grid_half_width=args.grid_half_width,
                                    verify_n_max=args.verify_n_max, check=not args.no_check,
-                                   grid_vmap=args.grid_vmap)
+                                   grid_vmap=not args.grid_sequential)
         runs = {}
         if args.out:
             # the programs deploy_report compiled (two-body and N-mass runs) are reused

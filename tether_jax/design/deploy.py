@@ -505,7 +505,7 @@ def deploy_report(
     verify_n_max: int = 10,
     check: bool = True,
     x0=None,
-    grid_vmap: bool = False,
+    grid_vmap: bool = True,
     rel_step: float = 1e-3,
     callback=None,
 ) -> dict:
@@ -519,7 +519,8 @@ def deploy_report(
     stage-1 event), ``two_body`` (:func:`deployment_summary` of both) and, when
     ``verify_n_max >= 3``, ``n_mass`` (the same on the ``verify_n_max``-point chain with
     bead insertion) and ``with_drag`` (two-body, the atmosphere on). ``grid_vmap``: as
-    :func:`tether_jax.design.grid_search` (default: sequential, no extra compilation).
+    :func:`tether_jax.design.grid_search` (default: one vmapped program; ``False``: one
+    by one, no extra compilation).
     ``rel_step``: finite-difference step of the gradient check (relative). With adaptive
     steps the objective is smooth only to about ``1e-5`` relative at rtol 1e-8 (step-size
     jitter), so smaller steps measure that noise, not the gradient (docs/design.md).

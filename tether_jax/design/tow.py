@@ -279,7 +279,7 @@ def tow_report(
     check: bool = True,
     x0=None,
     compare: dict | None = None,
-    grid_vmap: bool = False,
+    grid_vmap: bool = True,
     keep_runs: bool = False,
     callback=None,
 ) -> dict:
@@ -293,7 +293,7 @@ def tow_report(
     objective / minimum tension over ``validation_members`` fresh fuel masses, for the
     baseline, the start, the optimum and the designs in ``compare`` (``{name: x}``),
     see :func:`fuel_statistics`. ``grid_vmap``: as :func:`tether_jax.design.grid_search`
-    (default: sequential, no extra compilation).
+    (default: one vmapped program; ``False``: one by one, no extra compilation).
     ``keep_runs``: also return ``"runs"``, ``{"baseline": TowRun, "optimum": TowRun}`` of
     the first fuel member on the fine grid (not JSON-able; pop it before writing).
 
