@@ -18,3 +18,19 @@ def jsonable(obj):
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
+
+
+def config_document(path, overrides) -> dict:
+    """The TOML document at ``path`` with ``overrides`` applied: ``{("grid", "l1", "num"):
+    value}`` sets that nested key; ``None`` values (an option not given) are skipped."""
+    import tomllib
+
+    with open(path, "rb") as fh:
+        doc = tomllib.load(fh)
+    for keys, value in overrides.items():
+        if value is not None:
+            table = doc
+            for k in keys[:-1]:
+                table = table[k]
+            table[keys[-1]] = value
+    return doc

@@ -14,7 +14,6 @@ margin P(T_min < --margin N). Writes ``tension_vs_v0.png``, ``convergence.png``,
 
 import argparse
 import json
-import tomllib
 from pathlib import Path
 
 import matplotlib
@@ -22,6 +21,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from _common import config_document
 from matplotlib.colors import LogNorm
 
 import tether_jax  # noqa: F401  (float64)
@@ -42,10 +42,7 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
-    with open(CONFIG, "rb") as fh:
-        doc = tomllib.load(fh)
-    if args.samples is not None:
-        doc["sweep"]["samples"] = args.samples
+    doc = config_document(CONFIG, {("sweep", "samples"): args.samples})
     cfg = parse_config(doc, source=str(CONFIG))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -20,7 +20,6 @@ tension), ``summary.json`` and the sweep folder (``sweep/sweep.nc``, resumable).
 
 import argparse
 import json
-import tomllib
 from pathlib import Path
 
 import matplotlib
@@ -28,6 +27,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from _common import config_document
 from matplotlib.colors import BoundaryNorm, ListedColormap, LogNorm, TwoSlopeNorm
 from matplotlib.patches import Patch
 
@@ -128,14 +128,9 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
-    with open(CONFIG, "rb") as fh:
-        doc = tomllib.load(fh)
-    if args.n_l1 is not None:
-        doc["grid"]["l1"]["num"] = args.n_l1
-    if args.n_F is not None:
-        doc["grid"]["F"]["num"] = args.n_F
-    if args.t_end is not None:
-        doc["model"]["t_end"] = args.t_end
+    doc = config_document(CONFIG, {("grid", "l1", "num"): args.n_l1,
+                                   ("grid", "F", "num"): args.n_F,
+                                   ("model", "t_end"): args.t_end})
     cfg = parse_config(doc, source=str(CONFIG))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

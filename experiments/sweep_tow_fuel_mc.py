@@ -19,7 +19,6 @@ folder per design.
 
 import argparse
 import json
-import tomllib
 from pathlib import Path
 
 import matplotlib
@@ -27,6 +26,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from _common import config_document
 
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.studies import parse_config, run_config, running_proportion, wilson_interval
@@ -46,12 +46,8 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=None, help="horizon [s] (config: 3000)")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
-    with open(CONFIG, "rb") as fh:
-        doc = tomllib.load(fh)
-    if args.samples is not None:
-        doc["sweep"]["samples"] = args.samples
-    if args.t_end is not None:
-        doc["model"]["t_end"] = args.t_end
+    doc = config_document(CONFIG, {("sweep", "samples"): args.samples,
+                                   ("model", "t_end"): args.t_end})
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
