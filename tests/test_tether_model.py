@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import tether_jax  # noqa: F401  (float64)
-from tether_jax.environment import J2Gravity, PointMassGravity
+from tether_jax.environment import ExponentialAtmosphere, J2Gravity, PointMassGravity
 from tether_jax.tether import (
     BeadChain,
     ChainState,
@@ -99,15 +99,31 @@ def test_tension_solve_vs_dense_lagrange_multipliers():
 
 
 def test_n40_radial_tension_vs_reference():
+    # the reference: J2 and the CLI's exponential atmosphere, satellite point m_1 = 6300 kg
+    # with the beads on top (Sec. 4); measured 2.5074964549 / 2.1330961160 N, 1.1e-12
+    # relative (docs/deployment.md); m_1 = 6294 kg would be 3.5e-6 / 3.0e-6 off
     r = ref()["N40_radial_ic_tension_t0_N"]
-    env = default_environment(gravity=J2Gravity())
+    atm = ExponentialAtmosphere(rho0=7.248e-11, h0=250e3, scale_height=45.546e3)
+    env = default_environment(gravity=J2Gravity(), atmosphere=atm)
     model, y = paper_deployed(40, environment=env)
-    T, _ = _tensions(model, 0.0, y, model.initial_config())
-    # measured: 2.50778 vs 2.50750 and 2.13314 vs 2.13310 (docs/deployment.md)
-    np.testing.assert_allclose(T[0], r["satellite_end"], rtol=2e-4)
-    np.testing.assert_allclose(T[-1], r["capsule_end"], rtol=5e-5)
+    cfg = model.initial_config()
+    np.testing.assert_array_equal(model.masses(cfg)[0], 6300.0)
+    T, _ = _tensions(model, 0.0, y, cfg)
+    np.testing.assert_allclose(T[0], r["satellite_end"], rtol=1e-9)
+    np.testing.assert_allclose(T[-1], r["capsule_end"], rtol=1e-9)
     assert T[0] > T[-1]  # T_1 > T_{N-1}: the tether's own weight
     assert bool(jnp.all(jnp.diff(T) < 0))
+
+
+def test_mass_conventions_deployed_vs_deployment():
+    # Sec. 4: m_1 = M1, beads on top; Sec. 5: the beads leave M1, m_1 = M1 - k m
+    model, _ = paper_deployed(6)
+    m = np.asarray(model.masses(model.initial_config()))
+    np.testing.assert_allclose(m, [6300.0, 1.5, 1.5, 1.5, 1.5, 17.0], rtol=1e-15)
+    dep, _ = paper_deployment("family", n_max=6)
+    for first, k in ((5, 0), (3, 2), (1, 4)):
+        cfg = dep.initial_config(first=first)
+        np.testing.assert_allclose(cfg.satellite_mass, 6300.0 - k * 1.5, rtol=1e-15)
 
 
 def test_orbit_mean_motion_vs_reference():

@@ -4,7 +4,8 @@ Layout (fixed shapes, so a whole deployment is one compiled program): ``n = num_
 slots; slot 0 is the satellite, slot ``n-1`` the capsule. At any time the deployed chain is
 ``0 -> first -> first+1 -> ... -> n-1``; slots ``1 .. first-1`` are beads still on the
 reel: they sit on the satellite with its velocity, their mass is counted in the satellite's
-(``satellite_mass = M_sat - (n - 1 - first) m``), and they get the satellite's acceleration.
+(``satellite_mass = M_sat - (n - 1 - first) m`` during a deployment; a fixed-length chain
+has ``satellite_mass = M_sat``), and they get the satellite's acceleration.
 A bead insertion (27)-(31) just decrements ``first`` -- no array is shifted.
 
 Segment ``j = 1 .. n-1`` joins the point before slot ``j`` (slot 0 if ``j == first``) to
@@ -57,7 +58,10 @@ class TetherSystem(eqx.Module):
     """The satellite-tether-capsule system (SI units; defaults: the paper's system).
 
     Attributes:
-        satellite_mass: M1 [kg] at t = 0 (the undeployed tether included).
+        satellite_mass: M1 [kg]. A deployment (Sec. 5) starts with the whole tether on
+            the reel inside M1 and keeps ``M1 - k m`` after k insertions; the deployed
+            chain (Sec. 4, ``law=None``) has the satellite point ``m_1 = M1`` with the
+            tether's beads on top (total mass ``M1 + m' + M2``), as the paper.
         capsule_mass: M2 [kg].
         tether_length: l_max [m]; fixes the bead spacing ``a = l_max/(points-1)``.
         tether_mass: m' [kg]; bead mass ``m = m'/(points-2)``.
@@ -204,7 +208,10 @@ class BeadChain(eqx.Module):
         n = self.num_points
         if first is None:
             first = n - 1 if self.law is not None else 1
-        sat = self.system.satellite_mass - (n - 1 - first) * self.system.bead_mass
+        # a deployment (Sec. 5) pays the beads out of the satellite, m_1 = M1 - k m after k
+        # insertions; the deployed chain (Sec. 4, no law) has m_1 = M1 with the beads on top
+        reel = n - 1 - first if self.law is not None else 0
+        sat = self.system.satellite_mass - reel * self.system.bead_mass
         tc = self.law.tension_controlled() if self.law is not None else False
         phase = self.law.initial_phase() if self.law is not None else LawPhase(0.0, 0.0)
         return ChainConfig(jnp.asarray(first, dtype=int), sat, jnp.asarray(tc), phase)
