@@ -14,7 +14,10 @@ _GROUPS = ("tow", "env", "deploy", "studies", "design")
 
 
 def build_parser() -> ArgumentParser:
+    from .. import __version__
+
     parser = ArgumentParser(prog="tether-jax", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"tether-jax {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     for name in _GROUPS:
         try:

@@ -12,7 +12,15 @@ import json
 import math
 import os
 
-from ._common import CliError, check_range, emit_json, finite_float, load_json_object
+from ._common import (
+    CliError,
+    chain_bytes,
+    check_range,
+    check_size,
+    emit_json,
+    finite_float,
+    load_json_object,
+)
 
 SYSTEM_KEYS = (
     "satellite_mass",
@@ -186,8 +194,7 @@ def _build(args, n_points):
     from .. import tether as tj
 
     params = _load_params(args.params)
-    if args.n_out < 2:
-        raise CliError(f"--n-out must be >= 2, got {args.n_out}")
+    check_size("--n-out", args.n_out, 2, lambda k: chain_bytes(k, n_points))
     orbit_kw = {
         k: params[k]
         for k in (
@@ -240,8 +247,6 @@ def _build(args, n_points):
                 f"1500 km"
             )
     environment = tj.default_environment(orbit, gravity=gravity, atmosphere=atmosphere)
-    if n_points < 2:
-        raise CliError(f"N-max must be >= 2, got {n_points}")
     sys_kw = {k: params[k] for k in SYSTEM_KEYS if k in params}
     if "lambda" in params:
         sys_kw["insertion_offset"] = params["lambda"]
@@ -314,8 +319,7 @@ def run_deploy(args) -> int:
 
     from .. import tether as tj
 
-    if args.n_max < 2:
-        raise CliError(f"--n-max must be >= 2, got {args.n_max}")
+    check_size("--n-max", args.n_max, 2, lambda n: chain_bytes(2, n))
     params, orbit, environment, system = _build(args, args.n_max)
     mu = getattr(environment.gravity, "mu", None)
     radius = getattr(environment.gravity, "radius", None)
@@ -372,8 +376,7 @@ def run_deployed(args) -> int:
 
     from .. import tether as tj
 
-    if args.n < 2:
-        raise CliError(f"--n must be >= 2, got {args.n}")
+    check_size("--n", args.n, 2, lambda n: chain_bytes(2, n))
     params, orbit, environment, system = _build(args, args.n)
     unused = [k for k in LAW_KEYS + ("alpha_deg", "lambda") if k in params]
     if unused:

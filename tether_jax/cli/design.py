@@ -14,7 +14,20 @@ but the per-step history), ``history.json`` and PNG figures.
 import json
 import os
 
-from ._common import CliError, _jsonable, emit_json, finite_float
+from ._common import (
+    CliError,
+    _jsonable,
+    check_size,
+    chain_bytes,
+    emit_json,
+    finite_float,
+    progress_callback,
+)
+
+# memory estimates of the size checks [bytes]: one design of a vmapped batch (fuel members,
+# grid members) and one optimiser step's history
+_MEMBER_BYTES = 2**20
+_STEP_BYTES = 4096
 
 
 def register(subparsers) -> None:
@@ -54,22 +67,29 @@ def register(subparsers) -> None:
                         "at tension T0)")
     p.add_argument("--verify-n-max", type=int, default=10,
                    help="deploy: N_max of the N-mass check (0: skip; default 10)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar (shown on a terminal only)")
     p.set_defaults(func=run_optimise)
 
 
 def _validate(args) -> None:
-    if args.steps is not None and args.steps < 1:
-        raise CliError(f"--steps must be >= 1, got {args.steps}")
-    if args.grid_points < 2:
-        raise CliError(f"--grid-points must be >= 2, got {args.grid_points}")
+    if args.steps is not None:
+        check_size("--steps", args.steps, 1, lambda k: _STEP_BYTES * k)
     if args.robust < 0 or args.robust == 1:
         raise CliError(f"--robust must be 0 (nominal) or >= 2 fuel members, got {args.robust}")
+    fuel = max(args.robust, 1)
+    n_vars = 2 if args.target == "deploy" and args.scenario == "2" else 4
+    check_size("--robust", fuel, 1, lambda m: 8 * _MEMBER_BYTES * m)
+    per_member = 4096 if args.grid_sequential else _MEMBER_BYTES  # vmapped: all at once
+    check_size("--grid-points", args.grid_points, 2, lambda g: per_member * fuel * g**n_vars)
     if args.target == "deploy" and args.robust:
         raise CliError("--robust applies to `optimise tow` only")
     if args.target == "tow" and args.scenario is not None:
         raise CliError("--scenario applies to `optimise deploy` only")
     if args.verify_n_max not in (0,) and args.verify_n_max < 3:
         raise CliError(f"--verify-n-max must be 0 (skip) or >= 3, got {args.verify_n_max}")
+    if args.verify_n_max:
+        check_size("--verify-n-max", args.verify_n_max, 3, lambda n: chain_bytes(2001, n))
     if args.out:
         try:
             os.makedirs(args.out, exist_ok=True)
@@ -135,6 +155,8 @@ def run_optimise(args) -> int:
 
     from .. import design
 
+    steps = args.steps or (100 if args.target == "tow" else 300)
+    callback, close_progress = progress_callback(args, steps, f"optimise {args.target}")
     if args.target == "tow":
         T_min = 0.5 if args.min_tension is None else args.min_tension
         rep = design.tow_report(steps=args.steps or 100, fuel_members=args.robust,
@@ -142,7 +164,9 @@ def run_optimise(args) -> int:
                                 learning_rate=args.learning_rate or 0.1,
                                 grid_points=args.grid_points,
                                 grid_half_width=args.grid_half_width, check=not args.no_check,
-                                grid_vmap=not args.grid_sequential, keep_runs=True)
+                                grid_vmap=not args.grid_sequential, keep_runs=True,
+                                callback=callback)
+        close_progress()
         fine_runs = rep.pop("runs")
         runs = {}
         if args.out and not args.robust:
@@ -162,7 +186,8 @@ def run_optimise(args) -> int:
                                    grid_points=args.grid_points,
                                    grid_half_width=args.grid_half_width,
                                    verify_n_max=args.verify_n_max, check=not args.no_check,
-                                   grid_vmap=not args.grid_sequential)
+                                   grid_vmap=not args.grid_sequential, callback=callback)
+        close_progress()
         runs = {}
         if args.out:
             # the programs deploy_report compiled (two-body and N-mass runs) are reused

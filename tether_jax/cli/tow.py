@@ -5,7 +5,14 @@ import csv
 import os
 import sys
 
-from ._common import CliError, check_range, emit_json, finite_float, load_json_object
+from ._common import (
+    CliError,
+    check_range,
+    check_size,
+    emit_json,
+    finite_float,
+    load_json_object,
+)
 
 _TOW_KEYS = ("m1", "m2", "m3", "x1", "x3", "l1", "l3", "Jx", "Jy", "Jz", "F", "orbit_radius", "mu")
 
@@ -105,8 +112,9 @@ def _simulate(args) -> int:
 
     p = _params(args)
     check_range("--t-end", args.t_end, 0.0, None, lo_open=True)
-    if args.n_out < 2:
-        raise CliError(f"--n-out must be an integer >= 2; got {args.n_out}")
+    # per output time: states, angles, rates, tension, energy on the device and the host,
+    # and their CSV/JSON text (about 2 KiB, an upper estimate)
+    check_size("--n-out", args.n_out, 2, lambda k: 2048 * k)
     for name in ("rtol", "atol"):
         check_range(f"--{name}", getattr(args, name), 0.0, 1.0, lo_open=True)
     angles0 = [args.theta0, args.alpha0, args.phi0]
