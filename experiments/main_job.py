@@ -10,8 +10,12 @@ Runs, each as its own process (so one failure does not hide the others):
 3. a small sweep: the tow's safe-design map on a coarse (l1, F) grid;
 4. a small optimisation: the tow design by gradient (few optax steps).
 
-Writes everything under ``--out`` and a ``summary.md`` + ``summary.json`` with the key
-numbers and the wall time of each step. Exit code 0 only if every step succeeded.
+Writes everything under ``--out``: ``summary.md``, a report read in two minutes (per step
+a short table of the headline numbers beside the values they reproduce -- the papers'
+claims and the independent references of ``../shared/validation/*.json`` when present --
+with the difference, the figures inline, and what did not reproduce, one line each), and
+``summary.json`` with every step's full numbers. Exit code 0 only if every step
+succeeded. ``--report-only`` rewrites ``summary.md`` from the step folders already there.
 """
 
 import argparse
@@ -23,6 +27,8 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from _main_report import write_report  # noqa: E402
 
 
 def steps(out: Path) -> list[tuple[str, list[str], Path]]:
@@ -74,6 +80,7 @@ def steps(out: Path) -> list[tuple[str, list[str], Path]]:
 
 
 def _summary_numbers(folder: Path) -> dict:
+    """The step's own summary (its full numbers, for ``summary.json``)."""
     for name in ("summary.json", "result.json", "optimum.json"):
         f = folder / name
         if f.exists():
@@ -87,10 +94,19 @@ def _summary_numbers(folder: Path) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out/main")
+    ap.add_argument("--report-only", action="store_true",
+                    help="rewrite summary.md from the step folders and summary.json in --out")
     a = ap.parse_args(argv)
     out = Path(a.out)
+    if a.report_only:
+        report = json.loads((out / "summary.json").read_text())
+        write_report(out, report)
+        print(f"[main job] report rewritten: {out / 'summary.md'}")
+        return 0
     out.mkdir(parents=True, exist_ok=True)
-    env = dict(os.environ, MPLBACKEND="Agg")
+    # the steps run this checkout's package (also when an older copy is installed)
+    path = os.pathsep.join(p for p in (str(HERE.parent), os.environ.get("PYTHONPATH")) if p)
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=path)
     report = []
     for title, cmd, folder in steps(out):
         print(f"[main job] {title} ...", flush=True)
@@ -118,18 +134,7 @@ def main(argv=None) -> int:
             )
         )
     (out / "summary.json").write_text(json.dumps(report, indent=1))
-    lines = ["# tether_jax main job", ""]
-    for s in report:
-        lines += [
-            f"## {s['step']}: {'ok' if s['ok'] else 'FAILED'} ({s['wall_s']} s)",
-            "",
-            f"Folder `{s['folder']}`; {len(s['files'])} files "
-            f"({', '.join(f for f in s['files'] if f.endswith('.png'))})",
-            "",
-        ]
-        if s["numbers"]:
-            lines += ["```json", json.dumps(s["numbers"], indent=1)[:4000], "```", ""]
-    (out / "summary.md").write_text("\n".join(lines))
+    write_report(out, report)
     n_bad = sum(not s["ok"] for s in report)
     print(
         f"[main job] done: {len(report) - n_bad}/{len(report)} steps ok; summary in "

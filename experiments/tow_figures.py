@@ -167,6 +167,7 @@ def fig5(out, t_end=3000.0, n_out=601):
             "peak_nonlinear_rad": np.abs(np.asarray(nl.q)).max(axis=0).tolist(),
             "min_tension_N": float(nl.min_tension),
             "slack": bool(nl.slack),
+            "frequencies_rad_s": np.asarray(tj.tow.natural_frequencies(p)).tolist(),
         }
         np.savetxt(
             os.path.join(out, f"fig5_case{c + 1}.csv"),
