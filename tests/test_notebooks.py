@@ -1,12 +1,22 @@
 """Every notebook runs top to bottom (small sizes), so none can rot."""
 
+import importlib.util
 import pathlib
 
 import nbformat
 import pytest
 from nbclient import NotebookClient
 
-NOTEBOOKS = sorted((pathlib.Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+
+
+def _cache_path(path: pathlib.Path) -> pathlib.Path:
+    """Where the docs site (docs/_hooks.py) looks for the executed copy of ``path``."""
+    spec = importlib.util.spec_from_file_location("_docs_hooks", ROOT / "docs" / "_hooks.py")
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    return hooks.notebook_cache_path(path)
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
@@ -23,6 +33,10 @@ def test_notebook_executes(path, tmp_path):
         if o.get("output_type") == "error"
     ]
     assert not errors
+    # the site renders this executed copy (no second execution in `mkdocs build`)
+    cached = _cache_path(path)
+    cached.parent.mkdir(parents=True, exist_ok=True)
+    nbformat.write(nb, cached)
 
 
 def test_notebooks_are_stored_without_outputs():

@@ -17,6 +17,8 @@ from ._initial import (
 from ._laws import AbstractDeploymentLaw, FamilyLaw, KinematicLaw, TensionLaw
 
 SCENARIOS = ("1", "2", "family")
+"""Deployment scenarios of :func:`paper_deployment` / :func:`paper_law`: ``"1"`` kinematic
+law, ``"2"`` stage 1 at prescribed tension, ``"family"`` the family of solutions (14)."""
 
 
 def _mu_radius(environment: TetherEnvironment):

@@ -12,6 +12,8 @@ from .models import MODELS, PaperTow, make_model
 from .params import TowParams
 
 MODEL_NAMES = (*MODELS, "linear")
+"""Names accepted by :func:`simulate`'s ``model``: the nonlinear fidelities of
+:func:`tether_jax.tow.make_model` and ``"linear"`` (the linearised equations about q = 0)."""
 
 
 class TowResult(eqx.Module):
