@@ -87,10 +87,7 @@ nav:
       - Design: design.md
       - Running on a cluster: cluster.md
       - Experiments vs the papers: experiments/README.md
-  - Notebooks:
-      - Slosh tow: notebooks/01_slosh_tow.ipynb
-      - Deployment: notebooks/02_deployment.ipynb
-      - Sweeps and design: notebooks/03_sweeps_and_design.ipynb
+  - Notebooks: []   # every notebooks/*.ipynb, filled in by docs/_hooks.py
   - API reference:
       - tether_jax: api/index.md
       - tether_jax.tow: api/tow.md

@@ -12,6 +12,8 @@
   notebooks, no outputs).
 - ``experiments/README.md`` becomes the page ``experiments/``, its links into ``docs/``
   rewritten to the site's pages.
+- The nav lists every notebook, and a page added to ``docs/`` that ``mkdocs.yml`` does not
+  name yet goes to the end of "User guide".
 """
 
 from __future__ import annotations
@@ -170,6 +172,40 @@ def _notebook(src: Path) -> Path:
     CACHE.mkdir(parents=True, exist_ok=True)
     nbformat.write(nb, cached)
     return cached
+
+
+def _nav_paths(nav) -> set[str]:
+    paths: set[str] = set()
+    for item in nav or []:
+        value = next(iter(item.values())) if isinstance(item, dict) else item
+        if isinstance(value, list):
+            paths |= _nav_paths(value)
+        elif isinstance(value, str):
+            paths.add(value)
+    return paths
+
+
+def _title(md: Path) -> str:
+    for line in md.read_text(encoding="utf-8").splitlines():
+        if line.startswith("# "):
+            return line[2:].strip().replace("`", "")
+    return md.stem.replace("_", " ")
+
+
+def on_config(config, **kwargs):
+    """Every notebook under "Notebooks"; a guide page in docs/ that the nav does not name
+    yet goes to the end of "User guide" (so a new page or notebook is never left out)."""
+    nav = config["nav"]
+    listed = _nav_paths(nav)
+    extra = [{_title(md): md.name} for md in sorted(Path(config["docs_dir"]).glob("*.md"))
+             if md.name not in listed]
+    for item in nav:
+        if isinstance(item, dict) and "Notebooks" in item:
+            item["Notebooks"] = [f"notebooks/{p.name}"
+                                 for p in sorted((ROOT / "notebooks").glob("*.ipynb"))]
+        if isinstance(item, dict) and "User guide" in item:
+            item["User guide"] = item["User guide"] + extra
+    return config
 
 
 def on_pre_build(config, **kwargs) -> None:

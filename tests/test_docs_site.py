@@ -48,3 +48,14 @@ def test_docstring_conventions():
     # continuation lines at the entries' indentation (one starting with ':') -> a paragraph
     text = norm("S.\n\nAttributes:\n    a: x [m]; b: y\n    [s]; c: see\n    :func:`f`.\n")
     assert "*Attributes:* a: x [m]; b: y [s]; c: see `f`." in text
+
+
+def test_nav_gets_every_notebook_and_new_guide_pages(tmp_path):
+    (tmp_path / "index.md").write_text("# Home\n")
+    (tmp_path / "tow.md").write_text("# Tow\n")
+    (tmp_path / "new_model.md").write_text("intro\n# The `new` model\n")
+    nav = [{"Home": "index.md"}, {"User guide": [{"Tow": "tow.md"}]}, {"Notebooks": []}]
+    config = hooks.on_config({"nav": nav, "docs_dir": str(tmp_path)})
+    assert config["nav"][1]["User guide"] == [{"Tow": "tow.md"}, {"The new model": "new_model.md"}]
+    notebooks = sorted(p.name for p in (ROOT / "notebooks").glob("*.ipynb"))
+    assert config["nav"][2]["Notebooks"] == [f"notebooks/{n}" for n in notebooks]
