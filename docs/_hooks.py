@@ -10,8 +10,9 @@
   ``.cache/notebooks/`` for the same notebook source (keyed by its SHA-256), or, when
   there is none, the notebook executed here (``TETHER_JAX_DOCS_EXECUTE=0``: stored
   notebooks, no outputs).
-- ``experiments/README.md`` becomes the page ``experiments/``, its links into ``docs/``
-  rewritten to the site's pages.
+- ``experiments/README.md`` becomes the page ``experiments/``; links between the
+  repository's markdown files become links between the site's pages, and a link to a
+  repository file that is no page (a script, a config) becomes its path in code.
 - The nav lists every notebook, and a page added to ``docs/`` that ``mkdocs.yml`` does not
   name yet goes to the end of "User guide".
 """
@@ -22,6 +23,7 @@ import ast
 import hashlib
 import logging
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -232,7 +234,42 @@ def on_files(files, config, **kwargs):
     return files
 
 
+_LINK = re.compile(r"(?<!!)\[([^\]\n]+)\]\(([^)\s]+)\)")
+# pages that live outside docs/: repository path -> page on the site
+_OUTSIDE = {"experiments/README.md": "experiments/README.md"}
+
+
+def _relink(markdown: str, real_dir: str, site_dir: str) -> str:
+    """Links between the repository's markdown files, as the site's pages: a link that
+    leaves docs/ points at the page it shows (docs/x.md, experiments/README.md) or, for a
+    repository file that is no page (a script, a config), becomes the path in code."""
+
+    def fix(m: re.Match) -> str:
+        text, target = m.group(1), m.group(2)
+        if re.match(r"^[a-z]+:|^#|^/", target):
+            return m.group(0)
+        path, _, anchor = target.partition("#")
+        repo = os.path.normpath(os.path.join(real_dir, path)).replace(os.sep, "/")
+        if repo.startswith("docs/"):
+            site = repo[5:]
+        elif repo in _OUTSIDE:
+            site = _OUTSIDE[repo]
+        elif (ROOT / repo).exists() and not repo.startswith(".."):
+            return f"{text} (`{repo}`)"
+        else:
+            return m.group(0)  # broken: mkdocs reports it
+        rel = os.path.relpath(site, site_dir or ".").replace(os.sep, "/")
+        return f"[{text}]({rel}{'#' + anchor if anchor else ''})"
+
+    out, fenced = [], False
+    for line in markdown.split("\n"):
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+        out.append(line if fenced else _LINK.sub(fix, line))
+    return "\n".join(out)
+
+
 def on_page_markdown(markdown, page, config, files, **kwargs):
-    if page.file.src_uri == "experiments/README.md":
-        return markdown.replace("](../docs/", "](../")
-    return markdown
+    src = page.file.src_uri
+    real = next((repo for repo, site in _OUTSIDE.items() if site == src), f"docs/{src}")
+    return _relink(markdown, os.path.dirname(real), os.path.dirname(src))

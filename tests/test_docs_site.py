@@ -59,3 +59,15 @@ def test_nav_gets_every_notebook_and_new_guide_pages(tmp_path):
     assert config["nav"][1]["User guide"] == [{"Tow": "tow.md"}, {"The new model": "new_model.md"}]
     notebooks = sorted(p.name for p in (ROOT / "notebooks").glob("*.ipynb"))
     assert config["nav"][2]["Notebooks"] == [f"notebooks/{n}" for n in notebooks]
+
+
+def test_links_out_of_docs_become_site_links_or_paths():
+    md = ("[a](../experiments/README.md#x) [b](sweeps.md) [c](../experiments/main_job.py) "
+          "[d](https://jax.dev) ![e](img.png)\n```\n[f](../x)\n```")
+    out = hooks._relink(md, "docs", "")
+    assert out == ("[a](experiments/README.md#x) [b](sweeps.md) c (`experiments/main_job.py`) "
+                   "[d](https://jax.dev) ![e](img.png)\n```\n[f](../x)\n```")
+    # from experiments/README.md (the page experiments/README.md) into docs/
+    out = hooks._relink("[g](../docs/deployment.md#experiments) [h](configs/)", "experiments",
+                        "experiments")
+    assert out == "[g](../deployment.md#experiments) h (`experiments/configs`)"
