@@ -205,3 +205,20 @@ def test_deploy_json_scenario2_tension_stage(capsys):
     np.testing.assert_allclose(np.asarray(d["length_rate"])[after], 1.0, atol=1e-6)
     # the law restarts from the event-located (t1, l1): measured 4.3e-6 m
     assert d["max_length_error"] < 2e-5 and d["slack"] is False
+
+
+def test_deployed_n40_tensions_follow_the_paper_mass_convention(capsys):
+    # Sec. 4: satellite point m_1 = 6300 kg with the beads on top; the command's defaults
+    # (J2, exponential atmosphere) are the reference's model: 1.1e-12 relative measured
+    import pathlib
+
+    ref = pathlib.Path(__file__).resolve().parents[2] / "shared" / "validation"
+    if not (ref / "deploy_paper.json").exists():
+        pytest.skip("shared validation data absent")
+    r = json.loads((ref / "deploy_paper.json").read_text())["N40_radial_ic_tension_t0_N"]
+    code, out, _ = _run(["deployed", "--n", "40", "--t-end", "1", "--n-out", "2", "--json"],
+                        capsys)
+    assert code == 0
+    d = json.loads(out)
+    np.testing.assert_allclose(d["tension_satellite"][0], r["satellite_end"], rtol=1e-9)
+    np.testing.assert_allclose(d["tension_capsule"][0], r["capsule_end"], rtol=1e-9)
