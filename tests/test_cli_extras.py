@@ -173,3 +173,21 @@ def test_sweep_cli_two_processes_equal_one(tmp_path):
             np.testing.assert_allclose(a[k].values, b[k].values, rtol=1e-11, atol=1e-14)
         else:
             np.testing.assert_array_equal(a[k].values, b[k].values)
+
+
+def test_progress_only_on_a_terminal_or_forced(capsys):
+    from argparse import Namespace
+
+    from tether_jax.cli._common import progress_callback, show_progress
+
+    assert not show_progress(Namespace())  # captured by pytest: no terminal
+    assert not show_progress(Namespace(quiet=True, progress=True))
+    callback, close = progress_callback(Namespace(quiet=False), 3, "optimise tow")
+    assert callback is None
+    close()
+    callback, close = progress_callback(Namespace(progress=True), 3, "optimise tow")
+    for k in range(3):
+        callback(k, {"objective": np.asarray(0.25)})
+    close()
+    err = capsys.readouterr().err
+    assert "optimise tow" in err and "3/3" in err and "objective=0.25" in err
