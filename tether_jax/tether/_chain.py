@@ -237,20 +237,26 @@ class BeadChain(eqx.Module):
         return l - fixed, ld, ldd
 
     def _segments(self, y: ChainState, config: ChainConfig):
+        """Segment vectors ``dr``, ``dv`` (head minus tail), lengths and unit vectors.
+
+        The tail of segment ``j`` is slot 0 for ``j == first``, slot ``j-1`` otherwise:
+        selected with ``where`` from shifted slices (no gather, which XLA on CPU runs as a
+        scalar loop; this is the chain's hot path).
+        """
         n = self.num_points
         j = jnp.arange(1, n)
         active = j >= config.first
-        tail = jnp.where(j == config.first, 0, j - 1)
-        dr = y.position[1:] - y.position[tail]
-        dv = y.velocity[1:] - y.velocity[tail]
+        is_first = (j == config.first)[:, None]
+        dr = y.position[1:] - jnp.where(is_first, y.position[:1], y.position[:-1])
+        dv = y.velocity[1:] - jnp.where(is_first, y.velocity[:1], y.velocity[:-1])
         dr_safe = jnp.where(active[:, None], dr, jnp.array([[0.0, 0.0, 1.0]]))
-        length = jnp.linalg.norm(dr_safe, axis=-1)
+        length = jnp.sqrt(jnp.sum(dr_safe * dr_safe, axis=-1))
         e = dr_safe / length[:, None]
-        return j, active, tail, dr, dv, length, e
+        return j, active, dr, dv, length, e
 
     def deployed_length(self, t, y: ChainState, config: ChainConfig):
         """Length [m] of the polyline satellite -> capsule."""
-        _, active, _, _, _, length, _ = self._segments(y, config)
+        _, active, _, _, length, _ = self._segments(y, config)
         return jnp.sum(jnp.where(active, length, 0.0))
 
     def ballistic(self, t, y: ChainState, config: ChainConfig) -> Float[Array, " points"]:
@@ -279,9 +285,9 @@ class BeadChain(eqx.Module):
         a_ext = self.environment.accelerations(
             t, y.position, y.velocity, self.ballistic(t, y, config)
         )
-        j, active, tail, dr, dv, length, e = self._segments(y, config)
-        da = a_ext[1:] - a_ext[tail]
+        j, active, dr, dv, length, e = self._segments(y, config)
         is_first = j == config.first
+        da = a_ext[1:] - jnp.where(is_first[:, None], a_ext[:1], a_ext[:-1])
         l1, l1d, l1dd = self.first_target(t, config)
         lt = jnp.where(is_first, l1, self.system.segment_length)
         ltd = jnp.where(is_first, l1d, 0.0)
@@ -292,12 +298,12 @@ class BeadChain(eqx.Module):
         stab = 2.0 * k * gd + k * k * g
         rhs = jnp.sum(e * da, axis=-1) + (jnp.sum(dv * dv, axis=-1) - target + stab) / length
         m_head = masses[1:]
-        m_tail = masses[tail]
+        m_tail = jnp.where(is_first, masses[0], masses[:-1])
         diag = 1.0 / m_head + 1.0 / m_tail
-        cos_prev = jnp.sum(e * jnp.roll(e, 1, axis=0), axis=-1)  # e_j . e_{j-1}
-        lower = jnp.where(active & ~is_first, -cos_prev / m_tail, 0.0)
-        upper_cos = jnp.roll(cos_prev, -1)  # e_j . e_{j+1}
-        upper = jnp.where(active & (j < n - 1), -upper_cos / m_head, 0.0)
+        cos_next = jnp.sum(e[1:] * e[:-1], axis=-1)  # e_j . e_{j+1}, j = 1 .. n-2
+        zero = jnp.zeros((1,))
+        lower = jnp.where(active & ~is_first, -jnp.concatenate([zero, cos_next]) / m_tail, 0.0)
+        upper = jnp.where(active & (j < n - 1), -jnp.concatenate([cos_next, zero]) / m_head, 0.0)
         # prescribed tension on the first segment (scenario 2, stage 1)
         tc = config.tension_control & is_first
         t0 = self.law.stage1_tension() if self.law is not None else 0.0
@@ -306,12 +312,21 @@ class BeadChain(eqx.Module):
         upper = jnp.where(tc, 0.0, upper)
         rhs = jnp.where(active, jnp.where(tc, t0, rhs), 0.0)
         tension = solve_tridiagonal(lower, diag, upper, rhs)
+        # segment j pulls slot j back (-f_j) and its tail forward: slot j-1 (+f_j) or,
+        # for the first segment, the satellite; inactive segments carry T = 0 exactly.
+        # Shifted slices instead of a scatter-add (the hot path).
         f = tension[:, None] * e
-        force = jnp.zeros((n, 3)).at[1:].add(-f).at[tail].add(f)
+        f_into_tail = jnp.where(is_first[1:, None], 0.0, f[1:])
+        force = jnp.concatenate(
+            [
+                jnp.sum(jnp.where(is_first[:, None], f, 0.0), axis=0, keepdims=True),
+                jnp.concatenate([f_into_tail, jnp.zeros((1, 3))]) - f,
+            ]
+        )
         acc = a_ext + force / masses[:, None]
         slot = jnp.arange(n)
         on_reel = (slot > 0) & (slot < config.first)
-        acc = jnp.where(on_reel[:, None], acc[0][None], acc)
+        acc = jnp.where(on_reel[:, None], acc[:1], acc)
         return tension, acc
 
     def vector_field(self, t, y: ChainState, config: ChainConfig) -> ChainState:
