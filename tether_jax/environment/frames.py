@@ -186,12 +186,17 @@ def geodetic_coordinates(r_ecef: Float[ArrayLike, "... 3"], *, a: float = WGS84_
     e2 = f * (2.0 - f)
     ep2 = e2 / (1.0 - e2)
     p = _safe_norm(r[..., :2])
-    beta = jnp.arctan2(z, (1.0 - f) * p)
+    # Angles are carried as unnormalised (sin, cos) pairs: sin(atan2(u, w)) = u/hypot(u, w),
+    # so the iteration needs no trigonometric function (it is in the hot path of drag).
+    u, w = z, (1.0 - f) * p  # reduced latitude beta = atan2(u, w)
     for _ in range(3):  # Bowring step, then two refinements (cubic convergence)
-        sb, cb = jnp.sin(beta), jnp.cos(beta)
-        lat = jnp.arctan2(z + ep2 * b * sb**3, p - e2 * a * cb**3)
-        beta = jnp.arctan2((1.0 - f) * jnp.sin(lat), jnp.cos(lat))
-    sl, cl = jnp.sin(lat), jnp.cos(lat)
+        hb = jnp.sqrt(u * u + w * w)
+        sb, cb = u / hb, w / hb
+        nu, nw = z + ep2 * b * sb**3, p - e2 * a * cb**3  # latitude = atan2(nu, nw)
+        hl = jnp.sqrt(nu * nu + nw * nw)
+        sl, cl = nu / hl, nw / hl
+        u, w = (1.0 - f) * sl, cl
+    lat = jnp.arctan2(nu, nw)
     height = p * cl + z * sl - a * jnp.sqrt(1.0 - e2 * sl * sl)
     lon = jnp.arctan2(y, jnp.where(p > 0.0, x, 1.0))
     return lat, lon, height
