@@ -1,0 +1,112 @@
+"""The piecewise-linear thrust profile (tether_jax.tow.thrust): values, impulse, the
+smooth ramp expressed as one, gradients in knots and times, jit/vmap, bad input."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from tether_jax.design import ThrustRamp
+from tether_jax.tow.thrust import ThrustProfile
+
+PROFILE = ThrustProfile([20.0, 100.0, 250.0, 400.0], [0.5, 2.0, 2.0, 0.2])
+
+
+def test_values_linear_between_knots_first_and_last_held():
+    p = ThrustProfile([10.0, 110.0, 300.0], [1.0, 3.0, 0.5])
+    t = np.array([0.0, 10.0, 60.0, 110.0, 205.0, 300.0, 1e5])
+    np.testing.assert_allclose(p(t), np.interp(t, [10.0, 110.0, 300.0], [1.0, 3.0, 0.5]),
+                               rtol=0, atol=1e-15)
+    assert float(ThrustProfile.constant(2.0)(123.0)) == 2.0
+    assert float(ThrustProfile.constant(2.0).impulse(10.0)) == 20.0
+
+
+@pytest.mark.parametrize("t_end", [0.0, 30.0, 100.0, 180.0, 400.0, 1000.0])
+def test_impulse_is_the_integral(t_end):
+    p = ThrustProfile([20.0, 100.0, 250.0, 400.0], [0.5, 2.0, 2.0, 0.0])
+    ts = np.linspace(0.0, t_end, 200_001)
+    ref = np.trapezoid(np.asarray(p(ts)), ts) if t_end > 0 else 0.0
+    assert float(p.impulse(t_end)) == pytest.approx(ref, rel=1e-9, abs=1e-9)
+
+
+def test_smooth_ramp_as_a_profile():
+    level, tau, rho = 2.0, 300.0, 0.25
+    prof, ramp = ThrustProfile.smooth_ramp(level, tau, rho), ThrustRamp(level, tau, rho)
+    np.testing.assert_allclose(prof(prof.t), ramp(prof.t), rtol=1e-14)
+    t = np.linspace(0.0, 2.0 * tau, 4001)
+    err = np.max(np.abs(np.asarray(prof(t)) - np.asarray(ramp(t))))
+    bound = 5.7735 * (1 - rho) * level / (8 * 32**2)  # max|S''| = 10/sqrt(3) = 5.7735
+    assert 0.5 * bound < err <= bound
+    assert float(prof(1e4)) == level
+
+
+def test_gradients_in_thrusts_and_times_match_central_differences():
+    def f(t, F):
+        p = ThrustProfile(t, F)
+        return p(180.0) + 0.01 * p.impulse(330.0)
+
+    t0, F0 = PROFILE.t, PROFILE.F
+    gt, gF = jax.grad(f, argnums=(0, 1))(t0, F0)
+    for g, x, which in ((gt, t0, 0), (gF, F0, 1)):
+        for i in range(4):
+            e = jnp.zeros(4).at[i].set(1e-4)
+            args_p = (t0 + e, F0) if which == 0 else (t0, F0 + e)
+            args_m = (t0 - e, F0) if which == 0 else (t0, F0 - e)
+            fd = (f(*args_p) - f(*args_m)) / 2e-4
+            assert float(g[i]) == pytest.approx(float(fd), rel=1e-7, abs=1e-10), (which, i)
+    assert float(jnp.abs(gt[1])) > 0  # the knot time moves the value
+    # the smooth ramp is differentiable in its three arguments
+    g = jax.grad(lambda a: ThrustProfile.smooth_ramp(a[0], a[1], a[2])(120.0))(
+        jnp.array([2.0, 300.0, 0.25]))
+    assert np.all(np.isfinite(np.asarray(g))) and np.all(np.asarray(g) != 0)
+
+
+def test_jit_and_vmap_over_profiles():
+    F = jnp.stack([PROFILE.F, 2.0 * PROFILE.F, 0.5 * PROFILE.F])
+    batch = jax.vmap(lambda F: ThrustProfile(PROFILE.t, F))(F)
+    vals = jax.jit(jax.vmap(lambda p: p(180.0)))(batch)
+    np.testing.assert_allclose(vals, np.array([1.0, 2.0, 0.5]) * float(PROFILE(180.0)))
+    np.testing.assert_allclose(jax.jit(lambda p, t: p.impulse(t))(PROFILE, 400.0),
+                               PROFILE.impulse(400.0))
+
+
+@pytest.mark.parametrize(
+    ("t", "F", "match"),
+    [
+        ([0.0, 10.0, 10.0], [1.0, 1.0, 1.0], r"strictly increasing, got t\[2\] = 10.0"),
+        ([0.0, 20.0, 10.0], [1.0, 1.0, 1.0], "strictly increasing"),
+        ([-1.0, 10.0], [1.0, 1.0], r"t\[0\] must be >= 0"),
+        ([0.0, 10.0], [1.0, -0.5], r"F\[1\] must be finite and >= 0"),
+        ([0.0, float("nan")], [1.0, 1.0], r"t\[1\] must be finite"),
+        ([0.0, 10.0], [1.0, float("inf")], r"F\[1\] must be finite"),
+        ([0.0, 10.0], [1.0], "same length"),
+        ([], [], "at least one knot"),
+        ([[0.0, 1.0]], [[1.0, 1.0]], "1-D"),
+    ],
+)
+def test_bad_profiles_name_what_is_wrong(t, F, match):
+    with pytest.raises(ValueError, match=match):
+        ThrustProfile(t, F)
+
+
+@pytest.mark.parametrize(
+    ("obj", "match"),
+    [
+        ([1, 2], "must be a JSON object"),
+        ({"t": [0.0]}, "missing key 'F'"),
+        ({"t": [0.0], "F": [1.0], "G": 1}, "unknown key 'G'"),
+        ({"t": [0.0, "a"], "F": [1.0, 1.0]}, r"t\[1\] must be a number"),
+        ({"t": [0.0, 5.0], "F": [1.0, True]}, r"F\[1\] must be a number"),
+        ({"t": 3.0, "F": [1.0]}, "'t' must be a non-empty list"),
+        ({"t": [0.0, 5.0], "F": [1.0, -2.0]}, r"--thrust-profile: F\[1\] must be finite"),
+    ],
+)
+def test_from_json_names_what_is_wrong(obj, match):
+    with pytest.raises(ValueError, match=match):
+        ThrustProfile.from_json(obj, name="--thrust-profile")
+
+
+def test_from_json_round_trip():
+    p = ThrustProfile.from_json({"t": [0, 100, 250.5], "F": [0, 2, 1.5]})
+    assert ThrustProfile.from_json(p.as_dict()).as_dict() == p.as_dict()
+    assert p.as_dict() == {"t": [0.0, 100.0, 250.5], "F": [0.0, 2.0, 1.5]}
