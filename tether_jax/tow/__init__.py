@@ -27,3 +27,7 @@ from .simulate import MODEL_NAMES as MODEL_NAMES
 from .simulate import TowResult as TowResult
 from .simulate import linear_response as linear_response
 from .simulate import simulate as simulate
+from .spatial import SpatialTow as SpatialTow
+from .spatial import SpatialTowResult as SpatialTowResult
+from .spatial import TetherLine as TetherLine
+from .spatial import simulate_spatial as simulate_spatial

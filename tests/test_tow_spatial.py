@@ -1,0 +1,266 @@
+"""Invariants of the spatial tow (tether_jax.tow.spatial): planar limit, limits of the
+tether models, Jacobi integral through slack and snap, an independent Newton-Euler check.
+
+Compile-once module fixtures; every run uses ``n_out = 11`` so each tether model compiles
+once (t_end, EA, masses are traced).
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import tether_jax as tj
+from tether_jax import lagrangian as lg
+from tether_jax.tow import SpatialTow, TetherLine, TowParams, simulate_spatial
+from tether_jax.tow.spatial import quaternion_matrix
+
+CASE1 = TowParams(l1=30.0, F=2.0)
+A0 = [0.1, 0.3, 0.0, 0.0, 0.0]  # the paper's case: theta0 = 0.1, alpha0 = 0.3, in the plane
+N_OUT = 11
+
+
+def _state3d(model):
+    """A generic out-of-plane state with rates."""
+    x, xd = model.initial_state(
+        jnp.array([0.2, 0.3, -0.4, 0.15, 0.1]), jnp.array([0.01, -0.02, 0.03, 0.015])
+    )
+    if model.n_beads:  # bend the bead chain and give it its own velocity
+        x = x.at[10:].add(0.3 * jnp.sin(jnp.arange(3 * model.n_beads)))
+        xd = xd.at[10:].add(0.01 * jnp.cos(jnp.arange(3 * model.n_beads)))
+    return x, xd
+
+
+@pytest.fixture(scope="module")
+def rigid_paper():
+    return simulate_spatial(CASE1, A0, t_end=3000.0, n_out=N_OUT)
+
+
+@pytest.fixture(scope="module")
+def slack_run():
+    """Elastic tether started slack (0.5 m short): slack, snap, bounce, repeated."""
+    line = TetherLine(EA=1e4)
+    kw = dict(line=line, tether="elastic", stretch0=-0.5, t_end=100.0, n_out=N_OUT)
+    return simulate_spatial(CASE1, [0.1, 0.3, 0.0, 0.05, 0.0], rtol=1e-12, atol=1e-13, **kw)
+
+
+# -- instantaneous checks (no integration) ------------------------------------------------
+
+
+@eqx.filter_jit
+def _planar_check(m, pl, q, qd):
+    x, xd = m.initial_state(jnp.append(q, jnp.zeros(2)), jnp.append(qd, 0.0))
+    xdd, lam = m.accelerations(0.0, x, xd)
+    ang = lambda x_: m.angles(x_)[:3]
+    rate = lambda x_, xd_: jax.jvp(ang, (x_,), (xd_,))[1]
+    qdd = jax.jvp(rate, (x, xd), (xd, xdd))[1]
+    return dict(
+        angles=m.angles(x), qdd=qdd, ref=pl.accelerations(q, qd), T=lam[-1],
+        T_ref=pl.tension(q, qd), h=m.jacobi(0.0, x, xd), h_ref=pl.energy(q, qd),
+        R=m.positions(x)[:3, :2], R_ref=pl.body_positions(q), xdd=xdd,
+    )
+
+
+@pytest.mark.parametrize("gravity", ["paper", "exact"])
+def test_planar_state_gives_planar_accelerations_tension_and_jacobi(gravity):
+    q, qd = jnp.array([0.1, 0.3, 0.2]), jnp.array([0.01, -0.02, 0.03])
+    c = _planar_check(SpatialTow(CASE1, gravity=gravity), tj.tow.make_model(CASE1, gravity), q, qd)
+    assert np.allclose(c["angles"][:3], q, atol=1e-15) and np.all(c["angles"][3:] == 0.0)
+    assert np.allclose(c["qdd"], c["ref"], rtol=1e-10, atol=1e-15)
+    assert np.isclose(c["T"], c["T_ref"], rtol=1e-12)
+    assert np.isclose(c["h"], c["h_ref"], rtol=1e-13)
+    assert np.allclose(c["R"], c["R_ref"], atol=1e-12)
+    assert np.all(np.asarray(c["xdd"])[[2, 4, 5, 9]] == 0.0)  # nothing leaves the plane
+
+
+@pytest.mark.parametrize("tether", ["rigid", "elastic", "beads"])
+def test_dalembert_equations_match_the_lagrangian(tether):
+    """The d'Alembert form used for speed equals Lagrange's equations of L (autodiff)."""
+    m = SpatialTow(CASE1, TetherLine(beads=2, tether_damping=30.0), tether, "exact")
+
+    @eqx.filter_jit
+    def parts(m):
+        x, xd = _state3d(m)
+        x = x.at[0:3].multiply(1.001)  # stretched (taut) for the elastic tethers
+        mode = jnp.ones(m.n_segments)
+        xdd, lam = m.accelerations(0.0, x, xd, mode)
+        M = lg.mass_matrix(m.lagrangian, x, xd)
+        Q = lambda a, b: m.forces(0.0, a, b, mode)
+        f = lg.generalised_force_residual(m.lagrangian, Q, x, xd)
+        return xdd, lam, M, f, jax.jacfwd(m.constraints)(x)
+
+    xdd, lam, M, f, C = parts(m)
+    # Lagrange's equations hold with some multipliers: M x'' - f = -C^T mu
+    res = M @ xdd - f
+    mu = jnp.linalg.lstsq(C.T, -res)[0]
+    assert np.max(np.abs(res + C.T @ mu)) < 1e-9 * np.max(np.abs(f))
+    if tether == "rigid":  # the tether's multiplier (its tension) is the same
+        assert np.isclose(mu[-1], lam[-1], rtol=1e-9)
+
+
+def test_newton_euler_cross_check():
+    """Rigid tether, paper gravity, a 3-D state: Newton's and Euler's laws for each body,
+    written here from forces and torques (not from the model's energy)."""
+    residuals = _newton_euler_residuals(SpatialTow(CASE1))
+    scale = float(CASE1.F)
+    for name, r in residuals.items():
+        assert np.max(np.abs(r)) < 1e-10 * scale * (CASE1.l1 if name == "euler" else 1.0), name
+
+
+@eqx.filter_jit
+def _newton_euler_residuals(m):
+    p = m.params
+    x, xd = _state3d(m)
+    xdd, lam = m.accelerations(0.0, x, xd)
+    T = lam[-1]
+    w0 = p.orbital_rate
+    wv = jnp.array([0.0, 0.0, w0])
+    pos = m.positions
+    R, Rd = jax.jvp(pos, (x,), (xd,))
+    Rdd = jax.jvp(lambda a, b: jax.jvp(pos, (a,), (b,))[1], (x, xd), (xd, xdd))[1]
+    acc = Rdd + 2 * jnp.cross(wv, Rd) + jnp.cross(wv, jnp.cross(wv, R))  # inertial
+    M = p.total_mass
+    ex, ey = jnp.array([1.0, 0.0, 0.0]), jnp.array([0.0, 1.0, 0.0])
+    tidal = lambda mi, Ri: mi * w0**2 * (3 * Ri[1] * ey - Ri)
+    cm = lambda mi: mi * p.F / M * ex  # the centre of mass is held on its orbit
+    d, e = x[0:3], x[7:10]
+    n, u = d / jnp.linalg.norm(d), e / jnp.linalg.norm(e)
+    r1 = p.m1 * acc[0] - (p.F * ex - T * n + tidal(p.m1, R[0]) - cm(p.m1))
+    f3 = tidal(p.m3, R[2]) - cm(p.m3) - p.m3 * acc[2]
+    N = jnp.dot(f3, u)  # rod force pulling the bob toward the hinge
+    r3 = f3 - N * u
+    r2 = p.m2 * acc[1] - (T * n + N * u + tidal(p.m2, R[1]) - cm(p.m2))
+    # Euler: J Omega' + Omega x J Omega = torques (body components)
+    A_of = lambda x_: quaternion_matrix(x_[3:7])
+
+    def Omega(x_, xd_):
+        A, Ad = jax.jvp(A_of, (x_,), (xd_,))
+        W = A.T @ Ad
+        return jnp.array([W[2, 1], W[0, 2], W[1, 0]]) + A.T @ wv
+
+    Om, Om_d = jax.jvp(Omega, (x, xd), (xd, xdd))
+    A = A_of(x)
+    J = jnp.array([p.Jx, p.Jy, p.Jz])
+    a = A[:, 0]
+    tau = jnp.cross(p.x1 * a, T * n) + jnp.cross(p.x3 * a, N * u)
+    yb = A.T @ ey
+    tau_b = A.T @ tau + 3 * w0**2 * jnp.cross(yb, J * yb)
+    res = J * Om_d + jnp.cross(Om, J * Om) - tau_b
+    return dict(tug=r1, fuel=r3, debris=r2, euler=res)
+
+
+def test_bad_input_names_the_parameter():
+    for kw, name in [
+        (dict(EA=0.0), "EA"),
+        (dict(tether_mass=-1.0), "tether_mass"),
+        (dict(tether_damping=-1.0), "tether_damping"),
+        (dict(collision_radius=np.nan), "collision_radius"),
+        (dict(beads=0), "beads"),
+    ]:
+        with pytest.raises(ValueError, match=f"`{name}`"):
+            TetherLine(**kw)
+    with pytest.raises(ValueError, match="`tether`"):
+        SpatialTow(CASE1, tether="rope")
+    with pytest.raises(ValueError, match="`gravity`"):
+        SpatialTow(CASE1, gravity="orbit")
+    with pytest.raises(ValueError, match="`angles0`"):
+        simulate_spatial(CASE1, [0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="`n_out`"):
+        simulate_spatial(CASE1, A0, n_out=1)
+
+
+# -- trajectories ------------------------------------------------------------------------------
+
+
+def test_planar_limit_paper(rigid_paper):
+    ref = tj.tow.simulate(CASE1, A0[:3], t_end=3000.0, n_out=N_OUT, model="paper")
+    r = rigid_paper
+    assert bool(r.success)
+    err = np.max(np.abs(np.asarray(r.angles[:, :3]) - np.asarray(ref.q)))
+    assert err < 1e-9, err
+    assert np.all(np.asarray(r.angles[:, 3:]) == 0.0) and np.all(np.asarray(r.x[:, 2]) == 0.0)
+    assert np.allclose(r.tension, ref.tension, rtol=1e-8)
+    # attitude parametrisation: quaternion norm and constraint drift stay at the tolerance
+    assert float(r.constraint_drift) < 1e-8
+    # the peak tension located between steps is not below any sampled value
+    assert float(r.max_tension) >= float(np.max(r.tension))
+    assert not bool(r.slack) and np.isnan(r.slack_time)
+
+
+def test_planar_limit_exact():
+    r = simulate_spatial(CASE1, A0, gravity="exact", t_end=3000.0, n_out=N_OUT)
+    ref = tj.tow.simulate(CASE1, A0[:3], t_end=3000.0, n_out=N_OUT, model="exact")
+    err = np.max(np.abs(np.asarray(r.angles[:, :3]) - np.asarray(ref.q)))
+    assert err < 1e-9, err
+
+
+def test_jacobi_conserved_through_slack_and_snap(slack_run):
+    r = slack_run
+    assert bool(r.success) and bool(r.slack) and float(r.slack_time) == 0.0
+    taut = np.asarray(r.segment_taut)
+    n = int(r.num_segments)
+    assert n >= 5 and taut[:n].any() and (~taut[:n]).any()  # several slack / taut intervals
+    snaps = np.asarray(r.segment_max_tension)[:n][taut[:n]]
+    assert np.all(snaps > 10 * 1.89)  # a snap is far above the steady tension
+    h = np.asarray(r.jacobi)
+    assert np.max(np.abs(h - h[0])) < 1e-9 * np.abs(h[0])
+    # switch times are located: the tension is exactly zero in slack segments and the
+    # stretch is zero at each switch (from slack to taut without damping)
+    assert np.all(np.asarray(r.tension) >= 0.0)
+    assert float(r.max_tension) >= float(np.max(r.tension))
+    assert float(r.min_distance) <= float(np.min(r.tug_debris_distance))
+    assert not bool(r.collision)
+
+
+def test_damping_dissipates(slack_run):
+    line = TetherLine(EA=1e4, tether_damping=200.0)
+    r = simulate_spatial(
+        CASE1, [0.1, 0.3, 0.0, 0.05, 0.0], line=line, tether="elastic", stretch0=-0.5,
+        t_end=100.0, n_out=N_OUT, rtol=1e-12, atol=1e-13,
+    )
+    h = np.asarray(r.jacobi)
+    assert bool(r.success)
+    assert np.all(np.diff(h) <= 1e-9 * abs(h[0])) and h[-1] < h[0] - 1e-3
+    assert float(r.max_tension) < float(slack_run.max_tension)  # a damped snap is softer
+
+
+def test_elastic_converges_to_rigid_as_EA_grows():
+    t_end, errs = 60.0, []
+    rig = simulate_spatial(CASE1, A0, t_end=t_end, n_out=N_OUT)
+    for EA in (1e4, 1e5, 1e6):
+        r = simulate_spatial(
+            CASE1, A0, line=TetherLine(EA=EA), tether="elastic", t_end=t_end, n_out=N_OUT
+        )
+        assert bool(r.success) and not bool(r.slack)
+        errs.append(np.max(np.abs(np.asarray(r.angles[:, :3] - rig.angles[:, :3]))))
+    rate = np.log10(errs[0] / errs[1]), np.log10(errs[1] / errs[2])
+    assert all(0.8 < k < 1.2 for k in rate), (errs, rate)  # error ~ 1 / EA
+
+
+def test_beads_converge_to_massless_elastic():
+    line = dict(EA=2e3)
+    t_end = 20.0
+    ref = simulate_spatial(CASE1, A0, line=TetherLine(**line), tether="elastic",
+                           t_end=t_end, n_out=N_OUT)
+    errs = []
+    for mass in (0.4, 0.04):
+        r = simulate_spatial(
+            CASE1, A0, line=TetherLine(tether_mass=mass, beads=2, **line), tether="beads",
+            t_end=t_end, n_out=N_OUT,
+        )
+        assert bool(r.success)
+        errs.append(np.max(np.abs(np.asarray(r.angles[:, :3] - ref.angles[:, :3]))))
+    assert errs[1] < 0.2 * errs[0], errs
+
+
+def test_out_of_plane_and_vmap():
+    """An out-of-plane start leaves the plane; a vmapped batch equals single runs."""
+    betas = jnp.array([0.0, 0.1])
+    run = lambda b: simulate_spatial(CASE1, jnp.array([0.1, 0.3, 0.0, 0.0, 0.0]).at[3].set(b),
+                                     t_end=300.0, n_out=N_OUT)
+    batch = jax.vmap(run)(betas)
+    one = run(betas[1])
+    assert np.allclose(batch.angles[1], one.angles, atol=1e-12)
+    assert np.max(np.abs(batch.angles[1, :, 3])) > 0.05
+    assert np.all(np.asarray(batch.angles[0, :, 3]) == 0.0)
