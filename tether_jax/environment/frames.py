@@ -94,8 +94,11 @@ def earth_rotation_angle(t_j2000: Float[ArrayLike, "..."]) -> Float[Array, "..."
 def _rotate_z(x: Float[ArrayLike, "... 3"], angle: Float[Array, "..."]) -> Float[Array, "... 3"]:
     """Components of ``x`` in a frame turned by ``angle`` about z (passive rotation)."""
     x = jnp.asarray(x, dtype=float)
-    x0, x1, x2, angle = broadcast_arrays(x[..., 0], x[..., 1], x[..., 2], angle)
-    c, s = jnp.cos(angle), jnp.sin(angle)
+    angle = jnp.asarray(angle, dtype=float)
+    # cos/sin before broadcasting: one pair per time, not per vector
+    x0, x1, x2, c, s = broadcast_arrays(
+        x[..., 0], x[..., 1], x[..., 2], jnp.cos(angle), jnp.sin(angle)
+    )
     return jnp.stack([c * x0 + s * x1, -s * x0 + c * x1, x2], axis=-1)
 
 
