@@ -191,3 +191,12 @@ def test_progress_only_on_a_terminal_or_forced(capsys):
     close()
     err = capsys.readouterr().err
     assert "optimise tow" in err and "3/3" in err and "objective=0.25" in err
+
+
+def test_deployed_progress_bar_on_request(capsys):
+    # the solver's tqdm meter on stderr (forced: pytest captures the output), JSON intact
+    assert main(["deployed", "--n", "3", "--t-end", "20", "--n-out", "2", "--json",
+                 "--gravity", "point", "--atmosphere", "none", "--progress"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["success"] is True
+    assert "100.00%" in err

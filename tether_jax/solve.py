@@ -41,6 +41,14 @@ class ODESolution(eqx.Module):
     event_mask: PyTree = None
 
 
+def _progress_meter() -> dfx.AbstractProgressMeter:
+    try:
+        import tqdm  # noqa: F401
+    except ModuleNotFoundError:
+        return dfx.TextProgressMeter()
+    return dfx.TqdmProgressMeter()
+
+
 def integrate(
     vector_field: Callable[[Any, PyTree, Any], PyTree],
     y0: PyTree,
@@ -74,7 +82,8 @@ def integrate(
         dt0: initial step [s]; ``None`` lets diffrax choose.
         throw: raise on failure (``True``) or report it in ``success`` (use ``False``
             under ``vmap``).
-        progress: show diffrax's text progress meter.
+        progress: show a progress meter: diffrax's tqdm bar on stderr when tqdm is
+            installed (the ``studies`` extra), else its text meter on stdout.
         adjoint: diffrax adjoint; default ``RecursiveCheckpointAdjoint``.
         event: optional diffrax event that terminates the solve.
         saveat: a ``diffrax.SaveAt`` that replaces the default ``SaveAt(ts=ts)`` (e.g.
@@ -98,7 +107,7 @@ def integrate(
     if t0 is not None and saveat is None:
         raise ValueError("`t0` requires `saveat` (the `ts` grid must start at the initial "
                          "time).")
-    meter = dfx.TextProgressMeter() if progress else dfx.NoProgressMeter()
+    meter = _progress_meter() if progress else dfx.NoProgressMeter()
     sol = dfx.diffeqsolve(
         dfx.ODETerm(vector_field),
         SOLVERS[solver](),

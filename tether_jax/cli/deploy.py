@@ -20,6 +20,7 @@ from ._common import (
     emit_json,
     finite_float,
     load_json_object,
+    show_progress,
 )
 
 SYSTEM_KEYS = (
@@ -117,6 +118,10 @@ def _env_flags(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--n-out", type=int, default=201, help="number of output times (>= 2)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar (shown on stderr on a terminal only)")
+    p.add_argument("--progress", action="store_true",
+                   help="show the progress bar even when the output is captured")
     p.add_argument("--out", default=None, metavar="DIR", help="write data and PNG figures")
     p.add_argument("--rtol", type=finite_float("--rtol", 0.0, lo_open=True), default=1e-10)
     p.add_argument("--atol", type=finite_float("--atol", 0.0, lo_open=True), default=1e-9)
@@ -354,7 +359,8 @@ def run_deploy(args) -> int:
     else:
         t_end = 35000.0
     ts = jnp.linspace(0.0, t_end, args.n_out)
-    res = tj.deploy(model, y0, ts, rtol=args.rtol, atol=args.atol, throw=False)
+    res = tj.deploy(model, y0, ts, rtol=args.rtol, atol=args.atol, throw=False,
+                    progress=show_progress(args))
     diag = tj.chain_diagnostics(model, res, frame=args.frame)
     st = [float(x) for x in law.stage_times(res.phase)]
     st = [x for x in st if math.isfinite(x) and x <= t_end] if args.scenario != "family" else []
@@ -388,7 +394,8 @@ def run_deployed(args) -> int:
     period = 2.0 * math.pi / float(orbit.mean_motion(mu))
     t_end = args.t_end if args.t_end is not None else args.orbits * period
     ts = jnp.linspace(0.0, t_end, args.n_out)
-    res = tj.simulate_chain(model, y0, ts, rtol=args.rtol, atol=args.atol, throw=False)
+    res = tj.simulate_chain(model, y0, ts, rtol=args.rtol, atol=args.atol, throw=False,
+                            progress=show_progress(args))
     diag = tj.chain_diagnostics(model, res, frame=args.frame)
     out = _collect(res, diag, {"stage_times": [], "n": args.n})
     return _finish(args, out, f"deployed chain, N = {args.n}")

@@ -93,6 +93,7 @@ def simulate_chain(
     solver: str = "dopri8",
     max_steps: int = 200_000,
     throw: bool = True,
+    progress: bool = False,
 ) -> ChainResult:
     """Integrate a chain with fixed configuration (no insertions), e.g. Sec. 4 (Fig. 7).
 
@@ -103,7 +104,7 @@ def simulate_chain(
         model: a :class:`BeadChain` (``law=None`` for fixed lengths).
         y0: initial :class:`ChainState`, ``(points, 3)`` leaves, ECI.
         ts: output times [s], the first is t0.
-        rtol, atol: tolerances; solver, max_steps, throw: as :func:`integrate`.
+        rtol, atol: tolerances; solver, max_steps, throw, progress: as :func:`integrate`.
 
     Returns:
         :class:`ChainResult`.
@@ -127,6 +128,7 @@ def simulate_chain(
         solver=solver,
         max_steps=max_steps,
         throw=throw,
+        progress=progress,
     )
     fn = jax.vmap(_step_diagnostics(model), in_axes=(0, 0, None))
     tmin, err = fn(sol.ts, sol.ys, config)
@@ -222,6 +224,7 @@ def deploy(
     max_steps: int = 20_000,
     throw: bool = True,
     adjoint: dfx.AbstractAdjoint | None = None,
+    progress: bool = False,
 ) -> ChainResult:
     """Deploy the tether: two bodies at t0, a bead inserted each time the first segment
     reaches ``a + lambda``, up to ``N_max = model.num_points`` points.
@@ -237,6 +240,8 @@ def deploy(
             buffer, so a large value costs run time).
         throw: raise if a piece fails (use ``False`` under ``vmap`` and read ``success``).
         adjoint: diffrax adjoint (default ``RecursiveCheckpointAdjoint``).
+        progress: a progress meter (as :func:`integrate`), one per piece: from each
+            insertion or stage switch to ``ts[-1]``, ended early by the next one.
 
     Returns:
         :class:`ChainResult`.
@@ -313,6 +318,7 @@ def deploy(
             saveat=saveat,
             jump_ts=jumps,
             t0=t0,
+            progress=progress,
         )
         ys_grid, y_fin, (tm_steps, le_steps) = sol.ys
         t_stop = sol.ts[1][0]
