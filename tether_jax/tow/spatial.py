@@ -54,6 +54,7 @@ from .._config import require_x64
 from .._validation import format_range
 from .models import _tidal_f
 from .params import TowParams
+from .thrust import ThrustProfile
 
 TETHERS = ("rigid", "elastic", "beads")
 GRAVITIES = ("paper", "exact")
@@ -159,9 +160,10 @@ class SpatialTow(eqx.Module):
         gravity: ``"paper"`` (tidal + gravity-gradient torque) or ``"exact"`` (static).
         thrust_along_tether: thrust along the tether's last segment (tug side, pointing
             away from the debris) instead of ``+x0`` (static).
+        thrust_profile: :class:`~tether_jax.tow.thrust.ThrustProfile` ``F(t)`` [N], or
+            ``None`` for the constant ``params.F``.
 
-    The thrust magnitude enters only through :meth:`thrust` ``(t)`` (constant ``F`` here),
-    so a time-dependent profile changes one method.
+    The thrust magnitude enters only through :meth:`thrust` ``(t)``.
     """
 
     params: TowParams
@@ -169,6 +171,7 @@ class SpatialTow(eqx.Module):
     tether: str = eqx.field(static=True, default="rigid")
     gravity: str = eqx.field(static=True, default="paper")
     thrust_along_tether: bool = eqx.field(static=True, default=False)
+    thrust_profile: ThrustProfile | None = None
     name: ClassVar[str] = "spatial"
 
     def __check_init__(self):
@@ -192,8 +195,10 @@ class SpatialTow(eqx.Module):
         return 10 + 3 * self.n_beads
 
     def thrust(self, t) -> Float[Array, ""]:
-        """Thrust magnitude [N] at time ``t`` [s]."""
-        return self.params.F
+        """Thrust magnitude [N] at time ``t`` [s] (the profile's, else ``params.F``)."""
+        if self.thrust_profile is None:
+            return self.params.F
+        return self.thrust_profile(t)
 
     def _bead_mass(self):
         return self.line.tether_mass / self.n_beads if self.n_beads else jnp.zeros(())
@@ -433,7 +438,8 @@ class SpatialTow(eqx.Module):
         if self.tether == "rigid":
             return self.place(angles0, rates0, l1)
         if stretch0 is None:
-            rigid = SpatialTow(self.params, self.line, "rigid", self.gravity, self.thrust_along_tether)
+            rigid = SpatialTow(self.params, self.line, "rigid", self.gravity,
+                               self.thrust_along_tether, self.thrust_profile)
             x, xd = rigid.place(angles0, rates0, l1)
             stretch0 = rigid.tension(0.0, x, xd) * l1 / self.line.EA
         return self.place(angles0, rates0, l1 + stretch0)
@@ -652,6 +658,7 @@ def simulate_spatial(
     gravity: str = "paper",
     thrust_along_tether: bool = False,
     stretch0=None,
+    thrust_profile: ThrustProfile | None = None,
     t_end: float = 3000.0,
     n_out: int = 301,
     rtol: float = 1e-11,
@@ -677,6 +684,8 @@ def simulate_spatial(
         thrust_along_tether: thrust along the tether instead of ``+x0``.
         stretch0: initial total stretch [m] of an elastic or bead tether (default: the
             rigid tether's tension in the same state, ``T0 l1 / EA``); ignored for rigid.
+        thrust_profile: :class:`~tether_jax.tow.thrust.ThrustProfile` ``F(t)``
+            replacing the constant ``params.F`` (traced: new knot values do not recompile).
         t_end, n_out: ``n_out`` equally spaced save times from 0 to ``t_end`` [s].
         rtol, atol: error control (Dopri8).
         max_steps: step budget per segment; max_segments: budget of segments between
@@ -705,7 +714,7 @@ def simulate_spatial(
     if rates0.shape != (4,):
         raise ValueError("`rates0` must have shape (4,): (theta', alpha', phi', beta').")
     model = SpatialTow(params, TetherLine() if line is None else line, tether, gravity,
-                       thrust_along_tether)
+                       thrust_along_tether, thrust_profile)
     return _run(model, angles0, rates0, None if stretch0 is None else jnp.asarray(stretch0, float),
                 jnp.asarray(t_end, float), n_out, rtol, atol, max_steps,
                 max_segments if model.n_segments else 1, throw)
