@@ -188,6 +188,7 @@ def test_planar_limit_paper(rigid_paper):
     assert not bool(r.slack) and np.isnan(r.slack_time)
 
 
+@pytest.mark.slow
 def test_planar_limit_exact():
     r = simulate_spatial(CASE1, A0, gravity="exact", t_end=3000.0, n_out=N_OUT)
     ref = tj.tow.simulate(CASE1, A0[:3], t_end=3000.0, n_out=N_OUT, model="exact")
@@ -238,6 +239,7 @@ def test_elastic_converges_to_rigid_as_EA_grows():
     assert all(0.8 < k < 1.2 for k in rate), (errs, rate)  # error ~ 1 / EA
 
 
+@pytest.mark.slow
 def test_beads_converge_to_massless_elastic():
     line = dict(EA=2e3)
     t_end = 20.0
@@ -254,13 +256,49 @@ def test_beads_converge_to_massless_elastic():
     assert errs[1] < 0.2 * errs[0], errs
 
 
-def test_out_of_plane_and_vmap():
-    """An out-of-plane start leaves the plane; a vmapped batch equals single runs."""
-    betas = jnp.array([0.0, 0.1])
-    run = lambda b: simulate_spatial(CASE1, jnp.array([0.1, 0.3, 0.0, 0.0, 0.0]).at[3].set(b),
-                                     t_end=300.0, n_out=N_OUT)
-    batch = jax.vmap(run)(betas)
-    one = run(betas[1])
+def test_out_of_plane_start_leaves_the_plane(rigid_paper):
+    r = simulate_spatial(CASE1, [0.1, 0.3, 0.0, 0.1, 0.0], t_end=3000.0, n_out=N_OUT)
+    assert bool(r.success) and float(r.constraint_drift) < 1e-8
+    beta = np.asarray(r.angles[:, 3])
+    assert np.max(np.abs(beta)) > 0.05 and np.max(np.abs(beta)) <= 0.1 + 1e-6
+    assert float(np.max(np.abs(r.jacobi - r.jacobi[0]))) < 1e-9 * abs(float(r.jacobi[0]))
+
+
+def test_vector_field_jit_vmap_grad():
+    m = SpatialTow(CASE1, TetherLine(beads=2), "beads")
+    y = _state3d(m)
+    f = eqx.filter_jit(lambda m, y: m.vector_field(0.0, y, jnp.ones(m.n_segments)))
+    ys = jax.tree.map(lambda a: jnp.stack([a, 1.01 * a]), y)
+    out = eqx.filter_vmap(f, in_axes=(None, 0))(m, ys)
+    assert np.allclose(out[1][0], f(m, y)[1], rtol=1e-12, atol=1e-15)
+    g = eqx.filter_jit(jax.grad(lambda EA: f(eqx.tree_at(lambda m: m.line.EA, m, EA), y)[1][0]))
+    h = 1e-3 * float(m.line.EA)
+    fd = (f(eqx.tree_at(lambda m: m.line.EA, m, m.line.EA + h), y)[1][0]
+          - f(eqx.tree_at(lambda m: m.line.EA, m, m.line.EA - h), y)[1][0]) / (2 * h)
+    assert np.isclose(g(m.line.EA), fd, rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_simulate_vmaps():
+    run = lambda b: simulate_spatial(CASE1, jnp.array(A0).at[3].set(b), t_end=300.0,
+                                     n_out=N_OUT)
+    batch = jax.vmap(run)(jnp.array([0.0, 0.1]))
+    one = run(0.1)
     assert np.allclose(batch.angles[1], one.angles, atol=1e-12)
-    assert np.max(np.abs(batch.angles[1, :, 3])) > 0.05
     assert np.all(np.asarray(batch.angles[0, :, 3]) == 0.0)
+
+
+def test_frequencies_rigid_in_plane_equal_planar_and_elastic_longitudinal():
+    from tether_jax.tow.spatial_analysis import spatial_frequencies
+
+    planar = np.asarray(tj.tow.omega_squared(CASE1))
+    r = spatial_frequencies(CASE1)
+    w2, labels = r["omega_squared"], r["modes"]
+    assert len(w2) == 7 and list(w2) == sorted(w2)
+    inplane = np.array([w for w, lab in zip(w2, labels, strict=True) if lab == "in-plane"])
+    assert np.allclose(inplane, planar, rtol=1e-9)
+    assert labels.count("out-of-plane") == 4 and abs(w2[0]) < 1e-12  # neutral roll (Jy = Jz)
+    e = spatial_frequencies(CASE1, TetherLine(EA=1e5), "elastic")
+    k = 1e5 / 30.0
+    mu = 200.0 * 3500.0 / 3700.0  # tug against debris + fuel
+    assert e["modes"][-1] == "longitudinal" and np.isclose(e["omega_squared"][-1], k / mu, rtol=1e-3)
