@@ -366,24 +366,27 @@ def main(argv=None):
     )
     ap.add_argument("--loose-errors", default="0.1,1.0", help="looser errors [m] also reported")
     ap.add_argument("--solver", default="dopri8", help="a name in tether_jax.solve.SOLVERS")
-    ap.add_argument("--jax-tols", default="1e-7,1e-8,1e-9,1e-10,1e-11")
+    ap.add_argument("--jax-tols", default="1e-7,1e-8,5e-9,2e-9,1e-9,5e-10,2e-10,1e-10,1e-11")
     ap.add_argument(
-        "--map-batch",
-        type=int,
-        default=None,
-        help="members each device solves at once (lax.map batch_size; 0: vmap all); "
-        "default 1 on CPU, all on an accelerator",
+        "--batch-configs",
+        default="dopri8_unrolled:0,dopri8:1",
+        help="comma list of SOLVER:MAP_BATCH for the batch, the first one reported as "
+        "batch_orbits_per_s; MAP_BATCH: members each device solves at once (lax.map "
+        "batch_size), 0: all of its members at once (vmap)",
     )
     ap.add_argument("--scipy-tols", default="1e-8,1e-9,1e-10,1e-11,1e-12")
     ap.add_argument("--no-scipy", action="store_true")
     ap.add_argument("--no-heyoka", action="store_true")
-    ap.add_argument("--heyoka-tols", default="1e-8,1e-9,1e-10,1e-11,1e-12")
-    ap.add_argument("--heyoka-compact", action="store_true", help="heyoka compact mode")
+    ap.add_argument("--heyoka-tols", default="1e-9,1e-10,1e-11,3e-12,1e-12")
+    ap.add_argument(
+        "--heyoka-full",
+        action="store_true",
+        help="heyoka without compact mode (for N = 40 its LLVM compilation did not finish "
+        "in 20 min on 2 cores; the default is compact mode)",
+    )
     args = ap.parse_args(argv)
     loose = [float(x) for x in args.loose_errors.split(",") if x]
     devices = jax.devices()
-    cpu = devices[0].platform == "cpu"
-    map_batch = args.map_batch if args.map_batch is not None else (1 if cpu else 0)
     out = {
         "n": args.n,
         "t_end_s": T_ORBIT,
@@ -432,30 +435,48 @@ def main(argv=None):
     ys_p = jax.tree.map(
         lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], padded - args.batch, axis=0)]), ys
     )
-    brun = _sharded_batch(model, ts, tol_b, args.solver, map_batch, devices)
-    t = time.perf_counter()
-    bpos, bsteps, bok = jax.block_until_ready(brun(ys_p))
-    bfirst = time.perf_counter() - t
-    bwarm = math.inf
-    for _ in range(2):
-        t = time.perf_counter()
-        jax.block_until_ready(brun(ys_p))
-        bwarm = min(bwarm, time.perf_counter() - t)
-    bpos = np.asarray(bpos)[: args.batch]
     k = min(8, args.batch)
     refs = [np.asarray(tight_run(jax.tree.map(lambda x: x[i], ys)).states.position[-1])
             for i in range(k)]
+    configs = []
+    for item in args.batch_configs.split(","):
+        solver_b, mb = item.split(":")
+        brun = _sharded_batch(model, ts, tol_b, solver_b, int(mb), devices)
+        t = time.perf_counter()
+        bpos, bsteps, bok = jax.block_until_ready(brun(ys_p))
+        bfirst = time.perf_counter() - t
+        bwarm = math.inf
+        for _ in range(2):
+            t = time.perf_counter()
+            jax.block_until_ready(brun(ys_p))
+            bwarm = min(bwarm, time.perf_counter() - t)
+        bpos = np.asarray(bpos)[: args.batch]
+        configs.append(
+            {
+                "solver": solver_b,
+                "map_batch": int(mb),
+                "compile_plus_first_s": bfirst,
+                "warm_s": bwarm,
+                "orbits_per_s": args.batch / bwarm,
+                "s_per_member": bwarm / args.batch,
+                "steps_min_max": [int(np.min(bsteps)), int(np.max(bsteps))],
+                "all_success": bool(np.all(bok)),
+                "final_error_first8": [err(bpos[i], refs[i]) for i in range(k)],
+            }
+        )
+    c0 = configs[0]
     out.update(
         batch=args.batch,
         batch_tol=tol_b,
-        batch_map_batch=map_batch,
-        batch_compile_plus_first_s=bfirst,
-        batch_warm_s=bwarm,
-        batch_orbits_per_s=args.batch / bwarm,
-        batch_s_per_member=bwarm / args.batch,
-        batch_steps_min_max=[int(np.min(bsteps)), int(np.max(bsteps))],
-        batch_all_success=bool(np.all(bok)),
-        batch_final_error_first8=[err(bpos[i], refs[i]) for i in range(k)],
+        batch_solver=c0["solver"],
+        batch_map_batch=c0["map_batch"],
+        batch_compile_plus_first_s=c0["compile_plus_first_s"],
+        batch_warm_s=c0["warm_s"],
+        batch_orbits_per_s=c0["orbits_per_s"],
+        batch_s_per_member=c0["s_per_member"],
+        batch_final_error_first8=c0["final_error_first8"],
+        batch_all_success=c0["all_success"],
+        batch_configs=configs,
     )
     # O(N) scaling (one compilation per N)
     scaling = {}
@@ -482,7 +503,7 @@ def main(argv=None):
             h = _heyoka(
                 model, y0, ys, ref_final, args.target_error, loose,
                 [float(x) for x in args.heyoka_tols.split(",") if x],
-                os.cpu_count() or 1, args.heyoka_compact,
+                os.cpu_count() or 1, not args.heyoka_full,
             )
             hfin = h.pop("heyoka_batch_final_positions", None)
             if hfin is not None:

@@ -132,3 +132,48 @@ def test_vmapped_field_equals_single():
     fb = eqx.filter_jit(jax.vmap(lambda yy: model.vector_field(0.0, yy, cfg)))(yb)
     for i, yy in enumerate(ys):
         np.testing.assert_allclose(fb.velocity[i], f(yy).velocity, rtol=1e-14, atol=0)
+
+
+def test_unrolled_dopri8_step_equals_diffrax():
+    # same tableau: one step's solution, error estimate and dense output agree to rounding
+    import diffrax as dfx
+
+    from tether_jax._unrolled_rk import UnrolledERK
+
+    def vf(t, y, args):
+        r = y["r"]
+        return {"r": y["v"], "v": -r / jnp.sum(r * r) ** 1.5 + 1e-3 * jnp.sin(t)}
+
+    term = dfx.ODETerm(vf)
+    y0 = {"r": jnp.array([1.0, 0.1, 0.0]), "v": jnp.array([0.0, 1.1, 0.2])}
+
+    def one(solver):
+        st = solver.init(term, 0.0, 0.3, y0, None)
+        y1, err, dense, _, _ = solver.step(term, 0.0, 0.3, y0, None, st, False)
+        mid = solver.interpolation_cls(t0=0.0, t1=0.3, **dense).evaluate(0.17)
+        return y1, err, mid
+
+    ref, new = jax.jit(lambda: one(dfx.Dopri8()))(), jax.jit(lambda: one(UnrolledERK(dfx.Dopri8())))()
+    # states ~1: the error estimate (~1e-10, a difference of O(0.1) terms) to rounding
+    for a, b in zip(jax.tree.leaves(ref), jax.tree.leaves(new)):
+        np.testing.assert_allclose(b, a, rtol=1e-13, atol=1e-15)
+    with pytest.raises(ValueError, match="base"):
+        UnrolledERK(dfx.Kvaerno5())
+
+
+def test_unrolled_solver_vmapped_chain_matches_dopri8():
+    from tether_jax.tether import simulate_chain
+
+    model, y = paper_deployed(4, environment=_env())
+    ts = jnp.array([0.0, 300.0])
+    dv = jnp.array([[0.0, 0.0, 0.0], [1e-3, -2e-3, 5e-4]])
+    yb = ChainState(jnp.stack([y.position] * 2), y.velocity[None] + dv[:, None, :])
+
+    def final(yy, solver):
+        r = simulate_chain(model, yy, ts, rtol=1e-11, atol=1e-11, solver=solver, throw=False)
+        return r.states.position[-1], r.success
+
+    pb, ok = eqx.filter_jit(jax.vmap(lambda yy: final(yy, "dopri8_unrolled")))(yb)
+    p0, _ = eqx.filter_jit(lambda yy: final(yy, "dopri8"))(jax.tree.map(lambda x: x[1], yb))
+    assert bool(jnp.all(ok))
+    np.testing.assert_allclose(pb[1], p0, rtol=0, atol=1e-5)  # metres, both to ~1e-6 m

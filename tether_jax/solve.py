@@ -14,8 +14,16 @@ import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int, PyTree
 
 from ._config import require_x64
+from ._unrolled_rk import UnrolledERK
 
-SOLVERS = {"dopri8": dfx.Dopri8, "tsit5": dfx.Tsit5, "dopri5": dfx.Dopri5, "kvaerno5": dfx.Kvaerno5}
+SOLVERS = {
+    "dopri8": dfx.Dopri8,
+    "tsit5": dfx.Tsit5,
+    "dopri5": dfx.Dopri5,
+    "kvaerno5": dfx.Kvaerno5,
+    # the same Dopri8 with unrolled stages: for vmapped batches (see _unrolled_rk)
+    "dopri8_unrolled": lambda: UnrolledERK(dfx.Dopri8()),
+}
 
 
 class ODESolution(eqx.Module):
@@ -77,7 +85,9 @@ def integrate(
         args: data passed to the vector field.
         rtol, atol: error-control tolerances (PID controller). The defaults give about
             1e-10 relative accuracy on the models of this package in float64.
-        solver: one of ``"dopri8"`` (default), ``"tsit5"``, ``"dopri5"``, ``"kvaerno5"``.
+        solver: one of ``"dopri8"`` (default), ``"tsit5"``, ``"dopri5"``, ``"kvaerno5"``,
+            ``"dopri8_unrolled"`` (Dopri8 with straight-line stages: several times cheaper
+            per member under ``vmap``, slower to compile).
         max_steps: step budget; exceeding it is a failure (``success=False``).
         dt0: initial step [s]; ``None`` lets diffrax choose.
         throw: raise on failure (``True``) or report it in ``success`` (use ``False``
