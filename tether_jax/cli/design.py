@@ -14,6 +14,7 @@ but the per-step history), ``history.json`` and PNG figures.
 import json
 import os
 
+from . import _manoeuvre
 from ._common import (
     CliError,
     _jsonable,
@@ -69,6 +70,7 @@ def register(subparsers) -> None:
                    help="deploy: N_max of the N-mass check (0: skip; default 10)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar (shown on a terminal only)")
+    _manoeuvre.add_args(p)
     p.set_defaults(func=run_optimise)
 
 
@@ -149,6 +151,9 @@ def _write(args, rep: dict, runs: dict, min_tension: float) -> list[str]:
 
 def run_optimise(args) -> int:
     """Handler of ``tether-jax optimise``."""
+    if args.manoeuvre is not None:
+        return _manoeuvre.run(args)
+    _manoeuvre.refuse(args)
     _validate(args)
     import equinox as eqx
     import jax.numpy as jnp

@@ -1,0 +1,147 @@
+"""The burn manoeuvre: classical shapers, the free-profile design, the CLI contract."""
+
+import contextlib
+import io
+import json
+import math
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from tether_jax.cli import main as cli_main
+from tether_jax.design import manoeuvre as mn
+from tether_jax.design import shapers as sh
+from tether_jax.tow.thrust import ThrustProfile
+
+
+def _residual(A, t, w, z, power=0):
+    """Residual vibration of impulses (A, t) on a mode (w, z), and its derivative in w."""
+    wd = w * math.sqrt(1 - z * z)
+    return abs(np.sum(A * t**power * np.exp(z * w * t) * np.exp(1j * wd * t)))
+
+
+def test_shaper_impulses_cancel_their_modes():
+    w, z = 0.73, 0.03
+    for fn in (sh.zv, sh.zvd):
+        A, t = fn(w, z)
+        assert math.isclose(A.sum(), 1.0) and _residual(A, t, w, z) < 1e-12
+    A, t = sh.zvd(w, z)
+    assert _residual(A, t, w, z, power=1) < 1e-9  # ZVD: derivative zero too
+    A, t = sh.posicast(w)
+    assert _residual(A, t, w, 0.0) < 1e-12
+    both = sh.convolve(sh.zvd(w, z), sh.zvd(0.02, 0.0))
+    assert _residual(*both, w, z) < 1e-9 and _residual(*both, 0.02, 0.0) < 1e-12
+    assert math.isclose(both[0].sum(), 1.0)
+    with pytest.raises(ValueError, match="zeta"):
+        sh.zv(1.0, 1.0)
+
+
+def test_shaped_profile_keeps_impulse_and_bound():
+    A, t = sh.zvd(0.73, 0.03)
+    p = sh.shaped_profile(A, t, 2.0, 30.0, ramp=0.5)
+    assert math.isclose(float(p.impulse(1e4)), 60.0, rel_tol=1e-12)
+    assert float(jnp.max(p.F)) <= 2.0 + 1e-12 and float(p.F[-1]) == 0.0
+    assert float(p(2.0)) == pytest.approx(2.0 * A[0])
+
+
+def test_free_profile_delivers_delta_v():
+    sc = mn.BurnScenario(delta_v=0.03, F_max=2.0)
+    x = jnp.array([0.3, 0.8, 0.6, 1.0, 2.0, 0.5])
+    p = mn.free_profile(sc, x, 3)
+    assert math.isclose(float(p.impulse(1e5)), float(sc.impulse), rel_tol=1e-12)
+    assert float(jnp.max(p.F)) <= 2.0 and float(p.F[-1]) == 0.0
+    assert mn.pad_profile(p).num_knots == mn.MAX_KNOTS
+    assert float(mn.pad_profile(p)(p.t[-1] + 0.5)) == 0.0
+
+
+def test_burn_objective_ignores_trend_sees_ringing():
+    t = np.linspace(0.0, 100.0, 101)
+    z = np.zeros_like(t)
+    trend = 100.0 + 0.01 * t + 1e-4 * t**2
+    kw = dict(coast_start=40.0, stretch_scale=0.01)
+    assert float(mn.burn_objective(t, trend, z, z, z, z, **kw)) < 1e-12
+    ring = trend + 0.01 * np.sin(0.7 * t)
+    assert float(mn.burn_objective(t, ring, z, z, z, z, **kw)) == pytest.approx(0.5, rel=0.05)
+
+
+@pytest.fixture(scope="module")
+def report():
+    """A small burn: F_max = 100 N (swing modes 10x faster, short shapers), 2 knots,
+    3 optimiser steps, the gradient check."""
+    sc, cl = mn.burn_setup(0.05, F_max=100.0, coast_horizon=20.0, min_tension=0.5,
+                           min_distance=20.0)
+    rep = mn.burn_report(sc, cl, knots=2, steps=3, check=True, grid=False)
+    return sc, rep
+
+
+@pytest.mark.slow  # compiles the linearisation, the run, its Jacobian: ~7 min on 2 loaded cores
+def test_report_structure_and_gradient(report):
+    sc, rep = report
+    assert [e["name"] for e in rep["shapers"]] == list(sh.SHAPER_NAMES)
+    for e in rep["shapers"] + [rep["optimum"]]:
+        assert set(e) >= {"name", "thrust_profile", "objective", "min_tension",
+                          "min_tug_debris_distance"}
+        p = ThrustProfile.from_json(e["thrust_profile"])
+        assert math.isclose(float(p.impulse(1e5)), float(sc.impulse), rel_tol=1e-9)
+        assert float(jnp.max(p.F)) <= float(sc.F_max) * (1 + 1e-12)
+        assert float(p.t[-1]) <= float(sc.coast_start)
+    assert rep["gradient_check"]["max_rel_error"] < 1e-3, rep["gradient_check"]
+    step = rep["shapers"][0]
+    assert step["objective"] > 10 * min(e["objective"] for e in rep["shapers"][1:])
+
+
+def _simulate_cli(args):
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        rc = cli_main(["tow", "simulate", *args, "--json"])
+    return rc, json.loads(buf.getvalue())
+
+
+def _thrust_profile_cli() -> bool:
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.suppress(SystemExit):
+        cli_main(["tow", "simulate", "--help"])
+    return "--thrust-profile" in buf.getvalue()
+
+
+def _check_series(sc, entry, out):
+    """The entry's numbers from a `tow simulate --json` series, by their definitions."""
+    p = ThrustProfile.from_json(entry["thrust_profile"])
+    t = np.asarray(out["t"])
+    on = np.asarray(p(t)) >= 2.0 * float(sc.min_tension)
+    tmin = float(np.min(np.asarray(out["tension"])[on]))
+    J = float(mn.burn_objective(t, np.asarray(out["tug_debris_distance"]),
+                                *(np.asarray(out[k]) for k in ("theta", "alpha", "phi", "beta")),
+                                coast_start=float(sc.coast_start),
+                                stretch_scale=float(sc.stretch_scale)))
+    assert tmin == pytest.approx(entry["min_tension"], rel=1e-2, abs=1e-6)
+    assert out["min_tug_debris_distance"] == pytest.approx(entry["min_tug_debris_distance"], rel=1e-2)
+    assert J == pytest.approx(entry["objective"], rel=1e-2)
+
+
+@pytest.mark.slow
+def test_profiles_reproduce_through_tow_simulate(report, tmp_path):
+    """Every reported profile, re-simulated by `tow simulate --model spatial --tether
+    elastic --thrust-profile` with the report's simulate_args, gives its numbers."""
+    sc, rep = report
+    if not _thrust_profile_cli():
+        pytest.skip("`tow simulate --thrust-profile` not available in this checkout")
+    for e in [rep["shapers"][0], rep["shapers"][3], rep["optimum"]]:
+        path = tmp_path / f"{e['name']}.json"
+        path.write_text(json.dumps(e["thrust_profile"]))
+        rc, out = _simulate_cli([*rep["simulate_args"], "--thrust-profile", str(path)])
+        assert rc == 0 and out["success"]
+        _check_series(sc, e, out)
+
+
+def test_cli_errors(capsys):
+    for argv, msg in ((["optimise", "tow", "--manoeuvre", "burn"], "--delta-v"),
+                      (["optimise", "deploy", "--manoeuvre", "burn", "--delta-v", "0.1"],
+                       "optimise tow"),
+                      (["optimise", "tow", "--delta-v", "0.1"], "--manoeuvre burn"),
+                      (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
+                        "--knots", "1"], "--knots")):
+        assert cli_main(argv) == 2
+        err = capsys.readouterr().err
+        assert msg in err and len(err.strip().splitlines()) == 1, err

@@ -1,0 +1,99 @@
+"""``tether-jax optimise tow --manoeuvre burn``: the burn against classical input shaping.
+
+The spatial elastic tow delivers ``--delta-v`` within ``--max-thrust`` and coasts; the
+step, Posicast, ZV, ZVD, multi-mode ZVD and bang-off-bang burns (from the model's own
+frequencies) and a gradient-designed free profile (``--robust K``: also over K fuel
+masses and fills) are each re-simulated and reported with the ``tow simulate``
+arguments that reproduce them (:mod:`tether_jax.design.manoeuvre`).
+"""
+
+from ._common import CliError, check_size, emit_json, finite_float, progress_callback
+
+_BURN_ONLY = ("delta_v", "max_thrust", "knots", "coast_horizon", "alpha0", "beta0",
+              "min_distance")
+
+
+def add_args(p) -> None:
+    """The ``--manoeuvre`` options of ``optimise``."""
+    p.add_argument("--manoeuvre", choices=("burn",), default=None,
+                   help="tow: design a thrust manoeuvre of the spatial elastic tow instead "
+                        "of the planar tow's ramp")
+    p.add_argument("--delta-v", type=finite_float("--delta-v", 0.0, lo_open=True),
+                   default=None, metavar="M_S", help="--manoeuvre burn: velocity change [m/s]")
+    p.add_argument("--compare-shapers", action="store_true",
+                   help="--manoeuvre burn: report the classical shapers too (always computed: "
+                        "they fix the coast window)")
+    p.add_argument("--max-thrust", type=finite_float("--max-thrust", 0.0, lo_open=True),
+                   default=None, metavar="N", help="--manoeuvre burn: F_max [N] (default 10)")
+    p.add_argument("--knots", type=int, default=None,
+                   help="--manoeuvre burn: thrust knots of the free profile (default 4)")
+    p.add_argument("--coast-horizon", type=finite_float("--coast-horizon", 0.0, lo_open=True),
+                   default=None, metavar="S",
+                   help="--manoeuvre burn: length of the coast window [s] (default 100)")
+    p.add_argument("--alpha0", type=finite_float("--alpha0", -1.0, 1.0, lo_open=True),
+                   default=None, metavar="RAD",
+                   help="--manoeuvre burn: in-plane attitude of the straight tow (default 0.05)")
+    p.add_argument("--beta0", type=finite_float("--beta0", -1.0, 1.0, lo_open=True),
+                   default=None, metavar="RAD",
+                   help="--manoeuvre burn: out-of-plane attitude (default 0)")
+    p.add_argument("--min-distance", type=finite_float("--min-distance", 0.0, lo_open=True),
+                   default=None, metavar="M",
+                   help="--manoeuvre burn: coast tug-debris distance floor [m] (default 50)")
+
+
+def refuse(args) -> None:
+    """Exit 2 when a burn-only option comes without ``--manoeuvre burn``."""
+    for k in _BURN_ONLY + ("compare_shapers",):
+        v = getattr(args, k)
+        if v not in (None, False):
+            raise CliError(f"--{k.replace('_', '-')} applies to `optimise tow --manoeuvre burn` only")
+
+
+def run(args) -> int:
+    """Handler of ``optimise tow --manoeuvre burn``."""
+    if args.target != "tow":
+        raise CliError("--manoeuvre applies to `optimise tow` only")
+    if args.delta_v is None:
+        raise CliError("--manoeuvre burn needs --delta-v M_S (> 0)")
+    for flag in ("--model", "--n-max", "--scenario"):
+        if getattr(args, flag[2:].replace("-", "_"), None) is not None:
+            raise CliError(f"{flag} does not apply to --manoeuvre burn")
+    if args.robust < 0 or args.robust == 1:
+        raise CliError(f"--robust must be 0 (nominal) or >= 2 fuel members, got {args.robust}")
+    knots = 4 if args.knots is None else args.knots
+    if knots < 2 or knots > 30:
+        raise CliError(f"--knots must be in [2, 30], got {knots}")
+    steps = 40 if args.steps is None else args.steps
+    check_size("--steps", steps, 1, lambda k: 4096 * k)
+    check_size("--robust", max(args.robust, 1), 1, lambda m: 2**24 * m)
+
+    from ..design import manoeuvre as mn
+
+    F_max = 10.0 if args.max_thrust is None else args.max_thrust
+    kw = {"min_tension": 0.5 if args.min_tension is None else args.min_tension,
+          "min_distance": 50.0 if args.min_distance is None else args.min_distance,
+          "alpha0": 0.05 if args.alpha0 is None else args.alpha0,
+          "beta0": 0.0 if args.beta0 is None else args.beta0}
+    if 2 * kw["min_tension"] >= F_max:
+        raise CliError(f"--min-tension must be < --max-thrust / 2 = {F_max / 2:g} N")
+    scenario, classical = mn.burn_setup(
+        args.delta_v, F_max=F_max,
+        coast_horizon=100.0 if args.coast_horizon is None else args.coast_horizon, **kw)
+    check_size("--delta-v (coast window length)", scenario.n_out, 3, lambda k: 2048 * k)
+    callback, close = progress_callback(args, steps, "optimise burn")
+    rep = mn.burn_report(scenario, classical, knots=knots, steps=steps,
+                         learning_rate=args.learning_rate or 0.05, robust=args.robust,
+                         seed=args.seed, check=not args.no_check, callback=callback)
+    close()
+    if not args.compare_shapers:
+        rep.pop("shapers")
+    if args.json:
+        emit_json(rep)
+    else:
+        rows = rep.get("shapers", []) + [rep["optimum"]] + ([rep["robust"]] if "robust" in rep else [])
+        for e in rows:
+            print(f"{e['name']:>14}: objective {e['objective']:.4g}, min tension "
+                  f"{e['min_tension']:.4g} N, min distance {e['min_tug_debris_distance']:.5g} m, "
+                  f"burn {e['burn_time']:.1f} s")
+    ok = rep["optimum"]["success"] and rep["optimum"]["feasible"]
+    return 0 if ok else 1

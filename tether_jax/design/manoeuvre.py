@@ -1,0 +1,464 @@
+"""The ``burn`` manoeuvre of the spatial elastic tow: a velocity change without ringing.
+
+The spatial tow (:func:`tether_jax.tow.simulate_spatial`, elastic tether) starts at rest
+in the straight configuration, off the thrust axis by the attitude ``(alpha0, beta0)``
+(``theta0 = phi0 = chi0 = 0``: debris axis, tether and fuel on one line), the tether
+pre-stretched by the tension of the initial thrust (the simulator's default). The tug
+delivers the velocity change ``delta_v`` [m/s], the impulse of its thrust profile
+divided by the nominal total mass ``M = m1 + m2 + m3``, never above ``F_max``, then
+coasts (``F = 0``) to ``t_end``. Everything below is a function of the series that
+``tether-jax tow simulate --model spatial --tether elastic --json`` prints (``t``,
+``theta``, ``alpha``, ``phi``, ``beta``, ``tension``, ``tug_debris_distance``,
+``min_tug_debris_distance``) and of the profile ``F(t)``:
+
+- **objective** (:func:`burn_objective`): on the coast window ``W`` = the save times
+  ``t >= coast_start``, ``J = var_W(D) / s^2 + (var_W(theta) + var_W(alpha) +
+  var_W(phi) + var_W(beta)) / a^2`` with ``var_W(x)`` the mean square residual of the
+  least-squares quadratic in time fitted to ``x`` on ``W`` (the ringing left after the
+  slow coast drift, which the orbit's along-track tidal compression and any slack
+  closing speed give and the distance constraint bounds), ``D``
+  the tug-debris distance [m], ``s = F_max l1 / EA`` (the static stretch of full thrust)
+  and ``a = 0.01`` rad. ``J = 0`` is a tow that coasts rigidly with the tether just taut;
+  a ringing tether, a slack drift (the tug closing on the debris) or a residual swing
+  raise it;
+- **min_tension**: the smallest tension at the save times where the tug is thrusting,
+  ``F(t) >= 2 T_min`` (so a profile's own ramp to zero, where the tension must follow the
+  thrust down, is not counted; the steady tension of a thrust ``F`` is ``F (M - m1) /
+  M``); constraint ``>= T_min``;
+- **min_tug_debris_distance**: the simulator's located minimum over the whole run;
+  constraint: the distance on the coast window ``>= min_distance``;
+- the burn ends (``F = 0`` from its last knot) by ``coast_start``.
+
+The gradient design (:class:`BurnDesignProblem`) optimises a free profile of ``knots``
+thrust values at free knot times (``F_k = F_max s_k``, ``s_k`` in ``[0, 1]``; segment
+durations ``tau u_k / sum u``, ``u_k`` in ``[0.2, 5]``; the last knot at ``F = 0``) whose
+duration ``tau`` is fixed by the impulse, so the velocity change holds exactly; nominal or
+robust (objective averaged over a Monte-Carlo of fuel mass ``m3`` and fill -- the fuel
+pendulum's length ``l3`` -- with ``vmap`` inside the loss, constraints on every member).
+"""
+
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from ..tow.params import TowParams
+from ..tow.spatial import TetherLine, simulate_spatial
+from ..tow.thrust import ThrustProfile
+from ._optim import Box, Evaluation, soft_min
+
+ANGLE_SCALE = 0.01
+"""``a`` [rad] of the objective: an angle oscillation of ``a`` counts as one static stretch."""
+
+MAX_KNOTS = 64
+"""Every profile is padded to this many knots (zero thrust after its end) so that all
+burns share one compiled simulation."""
+
+MAX_SEGMENTS = 64
+"""Taut/slack switch budget of a run: :func:`simulate_spatial`'s default, as ``tow
+simulate`` runs it (a ringing slack tether switches twice a period)."""
+
+OBJECTIVE_DEFINITION = (
+    "J = var_W(D)/s^2 + (var_W(theta) + var_W(alpha) + var_W(phi) + var_W(beta))/a^2 over the "
+    "coast window W = the save times t >= coast_start (1 - 1e-12) of `tow simulate --json` "
+    "(var_W(x) = mean over W of the squared residual of the least-squares fit of "
+    "c0 + c1 u + c2 u^2, u = (t - coast_start)/(t_end - coast_start), to x on W: the "
+    "oscillation left after the slow drift; D = tug_debris_distance [m]; "
+    "s = F_max l1 / EA [m], the static stretch of full thrust; a = 0.01 rad). "
+    "min_tension = min of `tension` at the save times with F(t) >= 2 T_min (thrusting); "
+    "min_tug_debris_distance = the run's located `min_tug_debris_distance`."
+)
+
+
+def burn_objective(t, distance, theta, alpha, phi, beta, *, coast_start, stretch_scale,
+                   angle_scale=ANGLE_SCALE):
+    """The objective ``J`` of the module docstring from save-grid series (NumPy or JAX)."""
+    t = jnp.asarray(t, float)
+    w = (t >= coast_start * (1.0 - 1e-12)).astype(float)
+    n = jnp.sum(w)
+    t1 = t[-1]
+    tau = (t - coast_start) / (t1 - coast_start)
+    V = jnp.stack([jnp.ones_like(tau), tau, tau * tau], axis=-1)
+    VtWV = V.T @ (w[:, None] * V)
+
+    def var(x):  # mean square residual of the weighted least-squares quadratic trend
+        x = jnp.asarray(x, float)
+        c = jnp.linalg.solve(VtWV, V.T @ (w * x))
+        r = x - V @ c
+        return jnp.sum(w * r * r) / n
+
+    return var(distance) / stretch_scale**2 + (
+        var(theta) + var(alpha) + var(phi) + var(beta)) / angle_scale**2
+
+
+def pad_profile(profile: ThrustProfile, knots: int = MAX_KNOTS) -> ThrustProfile:
+    """``profile`` with extra zero-thrust knots 1 s apart after its last one (same
+    ``F(t)`` when it ends at 0), ``knots`` in all."""
+    n = profile.num_knots
+    if n > knots:
+        raise ValueError(f"a profile of {n} knots exceeds the {knots} the burn compiles for.")
+    extra = profile.t[-1] + jnp.arange(1, knots - n + 1, dtype=float)
+    return ThrustProfile(jnp.concatenate([profile.t, extra]),
+                         jnp.concatenate([profile.F, jnp.zeros(knots - n)]))
+
+
+class BurnScenario(eqx.Module):
+    """The burn manoeuvre (module docstring); SI units.
+
+    Attributes:
+        params: nominal tow parameters (``F`` unused: the profile gives the thrust).
+        line: the elastic tether (:class:`TetherLine`).
+        alpha0, beta0: the straight tow's initial attitude [rad] (in-plane / out of plane).
+        delta_v: velocity change [m/s] (> 0). F_max: thrust bound [N] (> 0).
+        min_tension: ``T_min`` [N]. min_distance: coast tug-debris distance floor [m].
+        coast_start: start of the objective window and latest end of the burn [s].
+        t_end: end of the run [s]. n_out: save times (static). rtol, atol: static.
+    """
+
+    params: TowParams
+    line: TetherLine
+    alpha0: Float[Array, ""]
+    beta0: Float[Array, ""]
+    delta_v: Float[Array, ""]
+    F_max: Float[Array, ""]
+    min_tension: Float[Array, ""]
+    min_distance: Float[Array, ""]
+    coast_start: Float[Array, ""]
+    t_end: Float[Array, ""]
+    n_out: int = eqx.field(static=True)
+    rtol: float = eqx.field(static=True)
+    atol: float = eqx.field(static=True)
+
+    def __init__(self, params: TowParams | None = None, line: TetherLine | None = None, *,
+                 alpha0: float = 0.05, beta0: float = 0.0, delta_v: float = 0.05,
+                 F_max: float = 10.0, min_tension: float = 0.5, min_distance: float = 50.0,
+                 coast_start: float = 300.0, t_end: float = 400.0, n_out: int = 401,
+                 rtol: float = 1e-9, atol: float = 1e-10):
+        for name, v in (("delta_v", delta_v), ("F_max", F_max), ("min_tension", min_tension),
+                        ("min_distance", min_distance), ("coast_start", coast_start)):
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"`{name}` must be finite and > 0, got {v!r}.")
+        if not (math.isfinite(t_end) and t_end > coast_start):
+            raise ValueError(f"`t_end` must be > coast_start = {coast_start}, got {t_end!r}.")
+        if not isinstance(n_out, int) or n_out < 3:
+            raise ValueError(f"`n_out` must be an int >= 3, got {n_out!r}.")
+        for name, v in (("alpha0", alpha0), ("beta0", beta0)):
+            if not (math.isfinite(v) and abs(v) < 1.0):
+                raise ValueError(f"`{name}` must be finite and in (-1, 1) [rad], got {v!r}.")
+        self.params = TowParams() if params is None else params
+        self.line = TetherLine(EA=1e4, tether_damping=300.0) if line is None else line
+        f = lambda v: jnp.asarray(float(v))
+        self.alpha0, self.beta0, self.delta_v, self.F_max = f(alpha0), f(beta0), f(delta_v), f(F_max)
+        self.min_tension, self.min_distance = f(min_tension), f(min_distance)
+        self.coast_start, self.t_end = f(coast_start), f(t_end)
+        self.n_out, self.rtol, self.atol = n_out, rtol, atol
+
+    @property
+    def impulse(self):
+        """``M delta_v`` [N s] at the nominal mass."""
+        return self.params.total_mass * self.delta_v
+
+    @property
+    def stretch_scale(self):
+        """``s = F_max l1 / EA`` [m]."""
+        return self.F_max * self.params.l1 / self.line.EA
+
+    def angles0(self):
+        return jnp.stack([0.0 * self.alpha0, self.alpha0, 0.0 * self.alpha0, self.beta0,
+                          0.0 * self.alpha0])
+
+    def run(self, profile: ThrustProfile, m3=None, l3=None):
+        """:func:`simulate_spatial` of the burn with ``profile`` (padded to
+        :data:`MAX_KNOTS`), fuel mass ``m3`` [kg] and pendulum length ``l3`` [m]
+        (default nominal)."""
+        p = self.params
+        m3 = p.m3 if m3 is None else m3
+        l3 = p.l3 if l3 is None else l3
+        p = eqx.tree_at(lambda q: (q.m3, q.l3), p, (jnp.asarray(m3, float), jnp.asarray(l3, float)))
+        return simulate_spatial(p, self.angles0(), line=self.line, tether="elastic",
+                                thrust_profile=pad_profile(profile), t_end=self.t_end,
+                                n_out=self.n_out, rtol=self.rtol, atol=self.atol,
+                                max_segments=MAX_SEGMENTS)
+
+    def thrusting(self, profile: ThrustProfile, ts):
+        """Save times at which the tug thrusts (``F >= 2 T_min``)."""
+        return profile(ts) >= 2.0 * self.min_tension
+
+    def metrics(self, profile: ThrustProfile, res) -> dict:
+        """Objective, min tension while thrusting, located min distance, the coast
+        window's soft minimum of the distance, of one run."""
+        ts = res.ts
+        a = res.angles
+        J = burn_objective(ts, res.tug_debris_distance, a[:, 0], a[:, 1], a[:, 2], a[:, 3],
+                           coast_start=self.coast_start, stretch_scale=self.stretch_scale)
+        on = self.thrusting(profile, ts)
+        T_on = jnp.where(on, res.tension, jnp.inf)
+        coast = ts >= self.coast_start * (1.0 - 1e-12)
+        D_coast = jnp.where(coast, res.tug_debris_distance, jnp.inf)
+        return {"objective": J, "min_tension": jnp.min(T_on),
+                "min_tug_debris_distance": res.min_distance,
+                "soft_min_tension": soft_min(T_on, 0.02 * self.min_tension),
+                "soft_min_coast_distance": soft_min(D_coast, 0.01 * self.min_distance),
+                "success": res.success}
+
+    def simulate_args(self) -> list[str]:
+        """The ``tether-jax tow simulate`` arguments that reproduce a run given its
+        ``--thrust-profile FILE`` (nominal fuel)."""
+        p, ln = self.params, self.line
+        args = ["--model", "spatial", "--tether", "elastic"]
+        for k in ("m1", "m2", "m3", "x1", "x3", "l1", "l3", "Jx", "Jy", "Jz"):
+            args += [f"--{k}", repr(float(getattr(p, k)))]
+        args += ["--EA", repr(float(ln.EA)), "--tether-damping", repr(float(ln.tether_damping)),
+                 "--alpha0", repr(float(self.alpha0)), "--beta0", repr(float(self.beta0)),
+                 "--t-end", repr(float(self.t_end)), "--n-out", str(self.n_out),
+                 "--rtol", repr(self.rtol), "--atol", repr(self.atol)]
+        return args
+
+
+@eqx.filter_jit
+def _profile_metrics(scenario: BurnScenario, profile: ThrustProfile, m3, l3):
+    return scenario.metrics(profile, scenario.run(profile, m3, l3))
+
+
+@eqx.filter_jit
+def _profile_metrics_batch(scenario: BurnScenario, profile: ThrustProfile, m3, l3):
+    return jax.vmap(lambda a, b: scenario.metrics(profile, scenario.run(profile, a, b)))(m3, l3)
+
+
+def evaluate_profile(scenario: BurnScenario, profile: ThrustProfile, m3=None, l3=None) -> dict:
+    """The metrics (floats) of one profile at one fuel (default nominal); all profiles
+    share one compiled program (padding to :data:`MAX_KNOTS`)."""
+    p = scenario.params
+    out = _profile_metrics(scenario, pad_profile(profile), p.m3 if m3 is None else m3,
+                           p.l3 if l3 is None else l3)
+    return {k: (bool(v) if k == "success" else float(v)) for k, v in out.items()}
+
+
+def fuel_fill_sample(num: int, *, key, m3=(10.0, 1000.0), l3=(0.5, 1.5)) -> tuple[Array, Array]:
+    """``num`` fuel masses ``m3`` [kg] and fills (pendulum lengths ``l3`` [m]), uniform,
+    via :func:`tether_jax.studies.draw`."""
+    from ..studies import Uniform, draw
+
+    d = draw({"m3": Uniform(*m3), "l3": Uniform(*l3)}, num, key=key)
+    return d["m3"], d["l3"]
+
+
+def sample_statistics(scenario: BurnScenario, profile: ThrustProfile, m3, l3) -> dict:
+    """Mean and worst objective, worst min tension, worst min distance over a fuel sample
+    (one vmapped program)."""
+    out = _profile_metrics_batch(scenario, pad_profile(profile), jnp.asarray(m3), jnp.asarray(l3))
+    J = np.asarray(out["objective"])
+    return {"mean": float(np.mean(J)), "worst": float(np.max(J)),
+            "worst_min_tension": float(np.min(out["min_tension"])),
+            "worst_min_tug_debris_distance": float(np.min(out["min_tug_debris_distance"])),
+            "all_success": bool(np.all(out["success"]))}
+
+
+# -- the free profile ---------------------------------------------------------------------
+
+
+def free_profile(scenario: BurnScenario, x: Float[Array, " vars"], knots: int) -> ThrustProfile:
+    """The free profile of design ``x = (s_0 .. s_{k-1}, u_1 .. u_k)`` (module
+    docstring): thrusts ``F_max s`` then 0, segment durations in the ratios ``u``, the
+    total duration fixed by the impulse."""
+    s, u = x[:knots], x[knots:]
+    F = scenario.F_max * jnp.concatenate([s, jnp.zeros(1)])
+    frac = u / jnp.sum(u)
+    mean_level = jnp.sum(0.5 * (F[1:] + F[:-1]) * frac)  # impulse / tau
+    tau = scenario.impulse / mean_level
+    t = tau * jnp.concatenate([jnp.zeros(1), jnp.cumsum(frac)])
+    return ThrustProfile(t, F)
+
+
+def free_box(knots: int) -> Box:
+    """Bounds: ``s_k`` in ``[0, 1]``, ``u_k`` in ``[0.2, 5]`` (log)."""
+    names = tuple(f"s{k}" for k in range(knots)) + tuple(f"u{k + 1}" for k in range(knots))
+    return Box(names, [0.0] * knots + [0.2] * knots, [1.0] * knots + [5.0] * knots,
+               (False,) * knots + (True,) * knots)
+
+
+def free_start(knots: int) -> np.ndarray:
+    """Start design: a trapezoid (half thrust, then full, ramped down), equal segments."""
+    s = np.ones(knots) * 0.9
+    s[0] = 0.5
+    return np.concatenate([s, np.ones(knots)])
+
+
+class BurnDesignProblem(eqx.Module):
+    """Objective and constraints of the free burn profile (``x -> Evaluation``).
+
+    Constraints (``<= 0``): ``(T_min - softmin T_thrusting) / T_min``, ``(D_min - softmin
+    D_coast) / D_min``, ``(t_burn - max_burn_time) / max_burn_time``; the soft minima span
+    every fuel member. ``m3``, ``l3``: the members (one = nominal). ``max_burn_time``
+    [s]: the latest end of the burn (default and at most ``coast_start``).
+    """
+
+    scenario: BurnScenario
+    m3: Float[Array, " members"]
+    l3: Float[Array, " members"]
+    max_burn_time: Float[Array, ""]
+    knots: int = eqx.field(static=True)
+
+    def __init__(self, scenario: BurnScenario, knots: int = 4, m3=None, l3=None,
+                 max_burn_time=None):
+        if not isinstance(knots, int) or knots < 2:
+            raise ValueError(f"`knots` must be an int >= 2, got {knots!r}.")
+        self.scenario, self.knots = scenario, knots
+        tb = scenario.coast_start if max_burn_time is None else max_burn_time
+        if not 0 < float(tb) <= float(scenario.coast_start):
+            raise ValueError(f"`max_burn_time` must be in (0, coast_start = "
+                             f"{float(scenario.coast_start)}] [s], got {float(tb)!r}.")
+        self.max_burn_time = jnp.asarray(float(tb))
+        self.m3 = jnp.atleast_1d(jnp.asarray(scenario.params.m3 if m3 is None else m3, float))
+        self.l3 = jnp.atleast_1d(jnp.asarray(scenario.params.l3 if l3 is None else l3, float))
+        if self.m3.shape != self.l3.shape:
+            raise ValueError("`m3` and `l3` need the same number of members.")
+
+    def profile(self, x) -> ThrustProfile:
+        return free_profile(self.scenario, x, self.knots)
+
+    def __call__(self, x) -> Evaluation:
+        sc = self.scenario
+        prof = self.profile(x)
+        padded = pad_profile(prof)
+        out = jax.vmap(lambda a, b: sc.metrics(padded, sc.run(prof, a, b)))(self.m3, self.l3)
+        T = soft_min(out["soft_min_tension"], 0.02 * sc.min_tension)
+        D = soft_min(out["soft_min_coast_distance"], 0.01 * sc.min_distance)
+        g = jnp.stack([(sc.min_tension - T) / sc.min_tension,
+                       (sc.min_distance - D) / sc.min_distance,
+                       (prof.t[-1] - self.max_burn_time) / self.max_burn_time])
+        ok = jnp.all(out["success"])
+        J = jnp.where(ok, jnp.mean(out["objective"]), jnp.inf)
+        return Evaluation(J, g, ok)
+
+
+def star_grid(problem: BurnDesignProblem, box: Box, centre, half_width: float = 0.02) -> dict:
+    """The design and its ``2 n`` neighbours ``x +- w (upper - lower) e_i`` (clipped),
+    evaluated in one vmapped program: *confirmed* when no feasible neighbour has a lower
+    objective (a product grid, ``3^n``, is too large for ``n = 2 knots`` variables)."""
+    from ._optim import _evaluate_batch
+
+    c = np.asarray(centre, float)
+    lo, hi = np.asarray(box.lower), np.asarray(box.upper)
+    X = [c]
+    for i in range(c.size):
+        for sgn in (-1.0, 1.0):
+            x = c.copy()
+            x[i] = np.clip(c[i] + sgn * half_width * (hi[i] - lo[i]), lo[i], hi[i])
+            X.append(x)
+    X = np.stack(X)
+    ev = _evaluate_batch(problem, jnp.asarray(X))
+    obj, con = np.asarray(ev.objective), np.asarray(ev.constraints)
+    feas = np.asarray(ev.success) & np.all(con <= 0, axis=1) & np.isfinite(obj)
+    better = feas[1:] & (obj[1:] < obj[0] - 1e-9 * abs(obj[0]))
+    return {"x": X, "objective": obj, "feasible": feas, "centre_objective": float(obj[0]),
+            "centre_feasible": bool(feas[0]), "best_neighbour_objective":
+            float(np.min(np.where(feas[1:], obj[1:], np.inf))),
+            "confirmed": bool(feas[0]) and not bool(np.any(better)), "members": int(len(X))}
+
+
+def _entry(scenario, name, profile, stats=None) -> dict:
+    m = evaluate_profile(scenario, profile)
+    e = {"name": name, "thrust_profile": profile.as_dict(), "objective": m["objective"],
+         "min_tension": m["min_tension"], "min_tug_debris_distance": m["min_tug_debris_distance"],
+         "burn_time": float(profile.t[-1]), "success": m["success"]}
+    if stats is not None:
+        e["fresh_sample_mean"], e["fresh_sample_worst"] = stats["mean"], stats["worst"]
+        e["fresh_sample_worst_min_tension"] = stats["worst_min_tension"]
+        e["fresh_sample_worst_min_tug_debris_distance"] = stats["worst_min_tug_debris_distance"]
+    return e
+
+
+def burn_setup(delta_v: float, *, F_max: float = 10.0, coast_horizon: float = 100.0,
+               params: TowParams | None = None, line: TetherLine | None = None,
+               shaper_ramp: float = 0.2, **kwargs) -> tuple[BurnScenario, dict]:
+    """The scenario whose coast window starts (on a whole second) 10 s after the longest
+    classical burn, with 1 s saves to ``coast_start + coast_horizon``, and the classical
+    profiles (:func:`tether_jax.design.shapers.classical_profiles`). ``kwargs``: the
+    other :class:`BurnScenario` fields."""
+    from . import shapers as sh
+
+    base = BurnScenario(params, line, delta_v=delta_v, F_max=F_max, **kwargs)
+    cl = sh.classical_profiles(base.params, base.line, delta_v, F_max, ramp=shaper_ramp)
+    end = max(float(p.t[-1]) for p in cl["profiles"].values())
+    coast_start = float(math.ceil(end + 10.0))
+    t_end = coast_start + float(math.ceil(coast_horizon))
+    sc = BurnScenario(base.params, base.line, delta_v=delta_v, F_max=F_max,
+                      coast_start=coast_start, t_end=t_end, n_out=int(t_end) + 1, **kwargs)
+    return sc, cl
+
+
+def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, steps: int = 40,
+                learning_rate: float = 0.05, robust: int = 0, seed: int = 0,
+                validation_members: int = 8, check: bool = True, grid: bool = True,
+                callback=None) -> dict:
+    """Classical shapers and the gradient-designed burn on one scenario.
+
+    The shapers (``classical``, from :func:`burn_setup`) and the nominal optimum of :class:`BurnDesignProblem` (start
+    :func:`free_start`; Adam on the augmented Lagrangian of
+    :func:`tether_jax.design.optimise`), each re-simulated (:func:`evaluate_profile`);
+    with ``robust >= 2`` also the robust optimum over ``robust`` fuel members (mass and
+    fill, :func:`fuel_fill_sample` with ``seed``), started from the nominal optimum, and
+    every profile's mean / worst objective over ``validation_members`` fresh members.
+    ``check``: autodiff vs central differences of ``(objective, constraints)`` at the
+    start; ``grid``: :func:`star_grid` around each optimum.
+
+    Returns:
+        the JSON-able dict of ``tether-jax optimise tow --manoeuvre burn --json``.
+    """
+    import jax.random as jr
+
+    from ._optim import check_design_gradient, optimise
+
+    cl = classical
+    key = jr.key(seed)
+    fresh = fuel_fill_sample(validation_members, key=jr.fold_in(key, 1)) if robust >= 2 else None
+    stats = (lambda p: sample_statistics(scenario, p, *fresh)) if fresh is not None else (lambda p: None)
+    shaper_rows = [_entry(scenario, k, p, stats(p)) for k, p in cl["profiles"].items()]
+    box = free_box(knots)
+    problem = BurnDesignProblem(scenario, knots)
+    x0 = free_start(knots)
+    rep = {"objective_definition": OBJECTIVE_DEFINITION, "shapers": shaper_rows}
+    if check:
+        gc = check_design_gradient(problem, jnp.asarray(x0), 1e-4)
+        rep["gradient_check"] = {"max_rel_error": gc["max_rel_error"],
+                                 "rel_error": [float(v) for v in gc["rel_error"]],
+                                 "outputs": ["objective", "tension", "distance", "burn_end"]}
+    res = optimise(problem, box, x0, steps=steps, learning_rate=learning_rate,
+                   callback=callback)
+    opt_prof = problem.profile(jnp.asarray(res.x_best))
+    rep["optimum"] = _entry(scenario, "optimum", opt_prof, stats(opt_prof)) | {
+        "x": box.as_dict(res.x_best), "step": res.best_step, "feasible": res.feasible,
+        "history_objective": [float(v) for v in res.history["objective"]]}
+    if grid:
+        g = star_grid(problem, box, res.x_best)
+        rep["optimum"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
+                                                   "best_neighbour_objective", "confirmed")}
+    if robust >= 2:
+        m3, l3 = fuel_fill_sample(robust, key=key)
+        rob = BurnDesignProblem(scenario, knots, m3, l3)
+        xr0 = np.clip(res.x_best, np.asarray(box.lower) + 1e-3, np.asarray(box.upper) - 1e-3)
+        rres = optimise(rob, box, xr0, steps=steps, learning_rate=learning_rate)
+        rprof = rob.profile(jnp.asarray(rres.x_best))
+        rep["robust"] = _entry(scenario, "robust", rprof, stats(rprof)) | {
+            "x": box.as_dict(rres.x_best), "step": rres.best_step, "feasible": rres.feasible,
+            "members": robust, "fuel_m3": [float(v) for v in m3],
+            "fuel_l3": [float(v) for v in l3]}
+        if grid:
+            g = star_grid(rob, box, rres.x_best)
+            rep["robust"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
+                                                      "best_neighbour_objective", "confirmed")}
+    rep["modes"] = {"longitudinal": cl["longitudinal"], "swing": cl["swing"]}
+    rep["problem"] = {"delta_v": float(scenario.delta_v), "F_max": float(scenario.F_max),
+                      "impulse": float(scenario.impulse), "min_tension": float(scenario.min_tension),
+                      "thrusting_threshold": 2.0 * float(scenario.min_tension),
+                      "min_distance": float(scenario.min_distance),
+                      "coast_start": float(scenario.coast_start), "t_end": float(scenario.t_end),
+                      "stretch_scale": float(scenario.stretch_scale), "angle_scale": ANGLE_SCALE,
+                      "knots": knots, "steps": steps, "robust": robust, "seed": seed,
+                      "validation_members": validation_members if robust >= 2 else 0}
+    rep["simulate_args"] = scenario.simulate_args()
+    return rep
