@@ -74,7 +74,9 @@ def test_planar_state_gives_planar_accelerations_tension_and_jacobi(gravity):
     assert np.all(np.asarray(c["xdd"])[[2, 4, 5, 9]] == 0.0)  # nothing leaves the plane
 
 
-@pytest.mark.parametrize("tether", ["rigid", "elastic", "beads"])
+@pytest.mark.parametrize(
+    "tether", ["rigid", pytest.param("elastic", marks=pytest.mark.slow), "beads"]
+)
 def test_dalembert_equations_match_the_lagrangian(tether):
     """The d'Alembert form used for speed equals Lagrange's equations of L (autodiff)."""
     m = SpatialTow(CASE1, TetherLine(beads=2, tether_damping=30.0), tether, "exact")
@@ -228,11 +230,10 @@ def test_damping_dissipates(slack_run):
 
 def test_elastic_converges_to_rigid_as_EA_grows():
     t_end, errs = 60.0, []
-    rig = simulate_spatial(CASE1, A0, t_end=t_end, n_out=N_OUT)
+    rig = simulate_spatial(CASE1, A0, t_end=t_end, n_out=N_OUT)  # rtol 1e-11: error 2e-10
     for EA in (1e4, 1e5, 1e6):
-        r = simulate_spatial(
-            CASE1, A0, line=TetherLine(EA=EA), tether="elastic", t_end=t_end, n_out=N_OUT
-        )
+        r = simulate_spatial(CASE1, A0, line=TetherLine(EA=EA), tether="elastic", t_end=t_end,
+                             n_out=N_OUT, rtol=1e-12, atol=1e-13)
         assert bool(r.success) and not bool(r.slack)
         errs.append(np.max(np.abs(np.asarray(r.angles[:, :3] - rig.angles[:, :3]))))
     rate = np.log10(errs[0] / errs[1]), np.log10(errs[1] / errs[2])
@@ -264,13 +265,20 @@ def test_out_of_plane_start_leaves_the_plane(rigid_paper):
     assert float(np.max(np.abs(r.jacobi - r.jacobi[0]))) < 1e-9 * abs(float(r.jacobi[0]))
 
 
-def test_vector_field_jit_vmap_grad():
-    m = SpatialTow(CASE1, TetherLine(beads=2), "beads")
+def test_vector_field_jit_and_vmap():
+    m = SpatialTow(CASE1)
     y = _state3d(m)
-    f = eqx.filter_jit(lambda m, y: m.vector_field(0.0, y, jnp.ones(m.n_segments)))
+    f = eqx.filter_jit(lambda m, y: m.vector_field(0.0, y))
     ys = jax.tree.map(lambda a: jnp.stack([a, 1.01 * a]), y)
     out = eqx.filter_vmap(f, in_axes=(None, 0))(m, ys)
     assert np.allclose(out[1][0], f(m, y)[1], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.slow
+def test_vector_field_grad_matches_central_difference():
+    m = SpatialTow(CASE1, TetherLine(beads=2), "beads")
+    y = _state3d(m)
+    f = eqx.filter_jit(lambda m, y: m.vector_field(0.0, y, jnp.ones(m.n_segments)))
     g = eqx.filter_jit(jax.grad(lambda EA: f(eqx.tree_at(lambda m: m.line.EA, m, EA), y)[1][0]))
     h = 1e-3 * float(m.line.EA)
     fd = (f(eqx.tree_at(lambda m: m.line.EA, m, m.line.EA + h), y)[1][0]
@@ -288,7 +296,7 @@ def test_simulate_vmaps():
     assert np.all(np.asarray(batch.angles[0, :, 3]) == 0.0)
 
 
-def test_frequencies_rigid_in_plane_equal_planar_and_elastic_longitudinal():
+def test_frequencies_rigid_in_plane_equal_planar():
     from tether_jax.tow.spatial_analysis import spatial_frequencies
 
     planar = np.asarray(tj.tow.omega_squared(CASE1))
@@ -298,7 +306,88 @@ def test_frequencies_rigid_in_plane_equal_planar_and_elastic_longitudinal():
     inplane = np.array([w for w, lab in zip(w2, labels, strict=True) if lab == "in-plane"])
     assert np.allclose(inplane, planar, rtol=1e-9)
     assert labels.count("out-of-plane") == 4 and abs(w2[0]) < 1e-12  # neutral roll (Jy = Jz)
+
+
+@pytest.mark.slow
+def test_frequencies_elastic_longitudinal():
+    from tether_jax.tow.spatial_analysis import spatial_frequencies
+
     e = spatial_frequencies(CASE1, TetherLine(EA=1e5), "elastic")
     k = 1e5 / 30.0
     mu = 200.0 * 3500.0 / 3700.0  # tug against debris + fuel
     assert e["modes"][-1] == "longitudinal" and np.isclose(e["omega_squared"][-1], k / mu, rtol=1e-3)
+
+
+# -- command line ---------------------------------------------------------------------------
+
+SIM_KEYS = {"t", "theta", "alpha", "phi", "beta", "tension", "tug_debris_distance", "jacobi",
+            "slack", "slack_time", "max_tension", "min_tug_debris_distance", "collision",
+            "success"}
+
+
+def _cli(capsys, *argv):
+    from tether_jax.cli import main
+
+    rc = main(list(argv))
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_cli_simulate_spatial_planar_json(capsys, rigid_paper):
+    import json
+
+    rc, out, _ = _cli(capsys, "tow", "simulate", "--model", "spatial", "--l1", "30", "--F", "2",
+                      "--theta0", "0.1", "--alpha0", "0.3", "--n-out", str(N_OUT), "--json")
+    assert rc == 0
+    d = json.loads(out)
+    assert SIM_KEYS <= set(d) and d["success"] and not d["slack"] and d["slack_time"] is None
+    ref = tj.tow.simulate(CASE1, A0[:3], t_end=3000.0, n_out=N_OUT, model="paper")
+    assert np.max(np.abs(np.array([d["theta"], d["alpha"], d["phi"]]).T - ref.q)) < 1e-9
+    assert np.all(np.array(d["beta"]) == 0.0)
+    assert d["max_tension"] >= max(d["tension"]) and not d["collision"]
+
+
+def test_cli_simulate_elastic_slack_json(capsys, slack_run):
+    import json
+
+    rc, out, err = _cli(capsys, "tow", "simulate", "--model", "spatial", "--tether", "elastic",
+                        "--EA", "1e4", "--l1", "30", "--F", "2", "--theta0", "0.1",
+                        "--alpha0", "0.3", "--beta0", "0.05", "--stretch0", "-0.5",
+                        "--t-end", "100", "--n-out", str(N_OUT), "--rtol", "1e-12",
+                        "--atol", "1e-13", "--json")
+    assert rc == 0 and "slack" in err
+    d = json.loads(out)
+    assert d["slack"] and d["slack_time"] == 0.0 and len(d["snaps"]) >= 2
+    assert np.isclose(d["max_tension"], float(slack_run.max_tension), rtol=1e-12)
+
+
+def test_cli_frequencies_spatial(capsys):
+    import json
+
+    rc, out, _ = _cli(capsys, "tow", "frequencies", "--model", "spatial", "--l1", "30", "--F",
+                      "2", "--json")
+    assert rc == 0
+    d = json.loads(out)
+    assert len(d["omega_squared"]) == len(d["modes"]) == 7
+    assert d["modes"].count("in-plane") == 3
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["--EA", "0"], "EA"),
+        (["--beads", "0", "--tether", "beads"], "beads"),
+        (["--tether-mass", "-1"], "tether_mass"),
+        (["--tether", "beads", "--tether-mass", "0"], "tether_mass"),
+        (["--tether-damping", "-2"], "tether_damping"),
+        (["--collision-radius", "-1"], "collision_radius"),
+    ],
+)
+def test_cli_bad_input_exits_2(capsys, argv, needle):
+    rc, _, err = _cli(capsys, "tow", "simulate", "--model", "spatial", *argv)
+    assert rc == 2 and needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_cli_spatial_options_refused_for_planar_models(capsys):
+    rc, _, err = _cli(capsys, "tow", "simulate", "--model", "paper", "--beta0", "0.1")
+    assert rc == 2 and "--beta0" in err

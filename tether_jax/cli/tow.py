@@ -5,6 +5,7 @@ import csv
 import os
 import sys
 
+from . import tow_spatial
 from ._common import (
     CliError,
     check_range,
@@ -15,6 +16,7 @@ from ._common import (
 )
 
 _TOW_KEYS = ("m1", "m2", "m3", "x1", "x3", "l1", "l3", "Jx", "Jy", "Jz", "F", "orbit_radius", "mu")
+LINE_KEYS = tow_spatial.LINE_KEYS
 
 
 def _add_param_args(p: argparse.ArgumentParser) -> None:
@@ -40,15 +42,18 @@ def _params(args):
     values: dict[str, float] = {}
     if args.params:
         data = load_json_object(args.params)
-        unknown = sorted(set(data) - set(_TOW_KEYS))
+        allowed = _TOW_KEYS + (LINE_KEYS if getattr(args, "model", None) == "spatial" else ())
+        unknown = sorted(set(data) - set(allowed))
         if unknown:
             raise CliError(
-                f"--params: unknown key {unknown[0]!r}; allowed keys: {', '.join(_TOW_KEYS)}"
+                f"--params: unknown key {unknown[0]!r}; allowed keys: {', '.join(allowed)}"
             )
         for k, v in data.items():
             if isinstance(v, bool) or not isinstance(v, int | float):
                 raise CliError(f"--params: {k} must be a number, got {v!r}")
             values[k] = float(v)
+    # the spatial model's tether keys go to tow_spatial.line_from
+    args.line_file_values = {k: values.pop(k) for k in LINE_KEYS if k in values}
     for k in _TOW_KEYS:
         v = getattr(args, f"p_{k}")
         if v is not None:
@@ -85,6 +90,9 @@ def _frequencies(args) -> int:
     from ..tow.analysis import linearise, omega_squared
 
     p = _params(args)
+    if args.model == "spatial":
+        return tow_spatial.frequencies(args, p, args.line_file_values)
+    tow_spatial.check_planar(args)
     lin = linearise(p, (0.0, 0.0, 0.0), args.model)
     w2 = np.asarray(omega_squared(p, args.model))
     out = {
@@ -117,6 +125,9 @@ def _simulate(args) -> int:
     check_size("--n-out", args.n_out, 2, lambda k: 2048 * k)
     for name in ("rtol", "atol"):
         check_range(f"--{name}", getattr(args, name), 0.0, 1.0, lo_open=True)
+    if args.model == "spatial":
+        return tow_spatial.simulate(args, p, args.line_file_values)
+    tow_spatial.check_planar(args)
     angles0 = [args.theta0, args.alpha0, args.phi0]
     rates0 = [args.theta_dot0, args.alpha_dot0, args.phi_dot0]
     res = simulate(
@@ -197,7 +208,8 @@ def register(sub) -> None:
     e.set_defaults(func=_equilibria)
     f = tsub.add_parser("frequencies", help="linearisation about theta=alpha=phi=0")
     _add_param_args(f)
-    f.add_argument("--model", choices=["paper", "exact"], default="paper")
+    f.add_argument("--model", choices=["paper", "exact", "spatial"], default="paper")
+    tow_spatial.add_spatial_args(f, simulate=False)
     f.set_defaults(func=_frequencies)
     s = tsub.add_parser("simulate", help="integrate from initial angles")
     _add_param_args(s)
@@ -213,7 +225,10 @@ def register(sub) -> None:
         )
     s.add_argument("--t-end", type=finite_float("--t-end"), default=3000.0, metavar="S")
     s.add_argument("--n-out", type=int, default=301, metavar="K")
-    s.add_argument("--model", choices=["paper", "exact", "orbit", "linear"], default="paper")
+    s.add_argument(
+        "--model", choices=["paper", "exact", "orbit", "linear", "spatial"], default="paper"
+    )
+    tow_spatial.add_spatial_args(s, simulate=True)
     s.add_argument("--rtol", type=finite_float("--rtol"), default=1e-11)
     s.add_argument("--atol", type=finite_float("--atol"), default=1e-12)
     s.add_argument("--out", metavar="DIR", help="also write CSV data and a PNG figure here")

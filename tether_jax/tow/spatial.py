@@ -179,6 +179,13 @@ class SpatialTow(eqx.Module):
             raise ValueError(f"`tether` must be one of {list(TETHERS)}, got {self.tether!r}.")
         if self.gravity not in GRAVITIES:
             raise ValueError(f"`gravity` must be one of {list(GRAVITIES)}, got {self.gravity!r}.")
+        if self.tether == "beads":
+            try:
+                mass = float(self.line.tether_mass)
+            except Exception:  # traced: cannot be checked here
+                mass = 1.0
+            if mass <= 0:
+                raise ValueError(f"`tether_mass` must be > 0 for the bead tether; got {mass}.")
 
     # -- sizes and layout -------------------------------------------------------------------
     @property
@@ -437,11 +444,11 @@ class SpatialTow(eqx.Module):
         l1 = self.params.l1
         if self.tether == "rigid":
             return self.place(angles0, rates0, l1)
-        if stretch0 is None:
-            rigid = SpatialTow(self.params, self.line, "rigid", self.gravity,
-                               self.thrust_along_tether, self.thrust_profile)
-            x, xd = rigid.place(angles0, rates0, l1)
-            stretch0 = rigid.tension(0.0, x, xd) * l1 / self.line.EA
+        rigid = SpatialTow(self.params, self.line, "rigid", self.gravity,
+                           self.thrust_along_tether, self.thrust_profile)
+        x, xd = rigid.place(angles0, rates0, l1)
+        default = rigid.tension(0.0, x, xd) * l1 / self.line.EA
+        stretch0 = default if stretch0 is None else jnp.where(jnp.isnan(stretch0), default, stretch0)
         return self.place(angles0, rates0, l1 + stretch0)
 
 
@@ -715,7 +722,8 @@ def simulate_spatial(
         raise ValueError("`rates0` must have shape (4,): (theta', alpha', phi', beta').")
     model = SpatialTow(params, TetherLine() if line is None else line, tether, gravity,
                        thrust_along_tether, thrust_profile)
-    return _run(model, angles0, rates0, None if stretch0 is None else jnp.asarray(stretch0, float),
+    stretch0 = jnp.asarray(jnp.nan if stretch0 is None else stretch0, float)  # NaN: default
+    return _run(model, angles0, rates0, stretch0,
                 jnp.asarray(t_end, float), n_out, rtol, atol, max_steps,
                 max_segments if model.n_segments else 1, throw)
 
