@@ -6,9 +6,14 @@ two-body model, subject to a tension >= T_min throughout; the paper's law is the
 baseline and the start. The optimum and the baseline are re-run on the N-mass model with
 bead insertion. ``--scenario 2`` designs scenario 2's stage-1 tension T0 and brake
 fraction instead. Writes ``deploy.json``, ``summary.json`` and figures to ``--out``.
+``--model chain`` designs on the N-mass chain with bead insertion and drag instead, the
+bending angle in the objective (``tether_jax.design.chain_deploy_report``), compared with
+the two-body optimum re-simulated on that chain; ``*_params.json`` are the laws as
+``tether-jax deploy --params`` reads them.
 
     python experiments/design_deploy.py [--out out/design_deploy] [--steps 300]
         [--n-max 10] [--grid-points 3] [--scenario 1|2] [--x0 X [X ...]]
+        [--model chain [--bending-weight 1] [--two-body-steps 300]]
     python experiments/design_deploy.py --gradient-study [--out DIR]   # AD vs FD over rtol, h
 """
 
@@ -24,7 +29,12 @@ import matplotlib.pyplot as plt
 from _common import jsonable
 
 import tether_jax  # noqa: F401  (float64)
-from tether_jax.design import DeployDesignProblem, deploy_report
+from tether_jax.design import (
+    DeployDesignProblem,
+    chain_deploy_report,
+    chain_problem,
+    deploy_report,
+)
 from tether_jax.design.deploy import _run_n
 from tether_jax.design.plotting import plot_deploy_runs, plot_grid, plot_history
 
@@ -66,6 +76,12 @@ def main(argv=None):
     ap.add_argument("--scenario", choices=("1", "2"), default="1")
     ap.add_argument("--x0", type=float, nargs="+", default=None,
                     help="start design (default: the paper's law of the scenario)")
+    ap.add_argument("--model", choices=("two-body", "chain"), default="two-body",
+                    help="the model designed on (chain: N-mass with insertion and drag)")
+    ap.add_argument("--bending-weight", type=float, default=1.0,
+                    help="chain: weight of the bending angle (4 d / l4)^2 (default 1)")
+    ap.add_argument("--two-body-steps", type=int, default=300,
+                    help="chain: steps of the two-body design that starts it (default 300)")
     ap.add_argument("--gradient-study", action="store_true",
                     help="only the AD-vs-FD study over rtol and FD step (gradient_study.json; "
                          "scenario 1)")
@@ -75,6 +91,8 @@ def main(argv=None):
     if args.gradient_study:
         gradient_study(out)
         return
+    if args.model == "chain":
+        return chain(args, out)
     rep = deploy_report(scenario=args.scenario, steps=args.steps,
                         min_tension=args.min_tension, window=args.window,
                         grid_points=args.grid_points, verify_n_max=args.n_max, x0=args.x0)
@@ -97,6 +115,41 @@ def main(argv=None):
     summary["gradient_check_rel_error"] = rep["gradient_check"]["max_rel_error"]
     summary["grid"] = {k: rep["grid"][k] for k in ("confirmed", "best_objective",
                                                    "centre_objective")}
+    (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1))
+    print(json.dumps(jsonable(summary), indent=1))
+
+
+def chain(args, out: Path):
+    """The chain-aware design and its comparison with the two-body optimum."""
+    prob = chain_problem(scenario=args.scenario, n_max=args.n_max, min_tension=args.min_tension,
+                         window=args.window, bending_weight=args.bending_weight)
+    rep = chain_deploy_report(scenario=args.scenario, problem=prob, steps=args.steps,
+                              two_body_steps=args.two_body_steps, x0=args.x0,
+                              grid_points=args.grid_points, grid_vmap=False)
+    (out / "deploy.json").write_text(json.dumps(jsonable(rep), indent=1))
+    names = ("baseline", "two_body_optimum", "optimum")
+    for name in names:
+        (out / f"{name}_params.json").write_text(json.dumps(rep[name]["params"], indent=1))
+    title = f"scenario-{args.scenario} law on the N = {args.n_max} chain"
+    figs = [("history.png", plot_history(rep, title)[0])]
+    if rep["grid"] is not None:
+        figs.append(("grid.png", plot_grid(rep, title)[0]))
+    runs = {name: _run_n(prob, jnp.asarray(rep[name]["x"]), args.n_max) for name in names}
+    figs.append(("deployment.png", plot_deploy_runs(runs, args.min_tension, title)[0]))
+    for name, fig in figs:
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+    keys = ("x", "params", "objective", "constraints", "libration_rms", "libration_max",
+            "bending_rms", "d_max", "T_min", "t4", "design_model", "deploy_args")
+    summary = {name: {k: rep[name][k] for k in keys} for name in names}
+    summary |= {k: rep[k] for k in ("improvement", "improvement_over_two_body", "feasible",
+                                    "problem")}
+    gc = rep["gradient_check"]
+    summary["gradient_check"] = None if gc is None else {
+        k: gc[k] for k in ("autodiff", "finite_difference", "rel_error", "rel_step")}
+    if rep["grid"] is not None:
+        summary["grid"] = {k: rep["grid"][k] for k in ("confirmed", "best_objective",
+                                                       "centre_objective")}
     (out / "summary.json").write_text(json.dumps(jsonable(summary), indent=1))
     print(json.dumps(jsonable(summary), indent=1))
 

@@ -5,7 +5,11 @@ theta^2 + alpha^2 + phi^2 from the paper's initial attitude, tension >= --min-te
 (``--robust M``: objective averaged over M fuel masses drawn in [10, 1000] kg).
 ``deploy``: the scenario-1 law (``--scenario 2``: scenario 2's stage-1 tension T0 and
 brake fraction) minimising the post-deployment libration phi on the two-body model,
-tension >= --min-tension, verified on the N-mass chain.
+tension >= --min-tension, verified on the N-mass chain; ``--model chain --n-max N``
+designs on the N-mass chain with bead insertion and drag instead, with the bending angle
+in the objective and the tension floor at every step, and compares the two-body optimum
+re-simulated there (each law also as ``tether-jax deploy --params`` keys, with the
+``deploy`` arguments that reproduce its numbers).
 Each run checks the gradient against central differences at the start, optimises, and
 confirms the optimum on a vmapped grid. ``--out DIR`` writes ``optimum.json`` (everything
 but the per-step history), ``history.json`` and PNG figures.
@@ -68,6 +72,18 @@ def register(subparsers) -> None:
                         "at tension T0)")
     p.add_argument("--verify-n-max", type=int, default=10,
                    help="deploy: N_max of the N-mass check (0: skip; default 10)")
+    p.add_argument("--model", choices=("two-body", "chain"), default=None,
+                   help="deploy: the model optimised on: two-body (the default; no drag) or "
+                        "chain (the N-mass chain with bead insertion and drag, bending in the "
+                        "objective, compared with the two-body optimum)")
+    p.add_argument("--n-max", type=int, default=None,
+                   help="deploy --model chain: N_max points of the chain (>= 3; default 10)")
+    p.add_argument("--bending-weight", type=finite_float("--bending-weight", 0.0),
+                   default=None, help="deploy --model chain: weight of the bending angle "
+                                      "(4 d / l4)^2 next to phi^2 in the objective (default 1)")
+    p.add_argument("--two-body-steps", type=int, default=None,
+                   help="deploy --model chain: steps of the two-body design that starts the "
+                        "chain design (default: --steps)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar (shown on a terminal only)")
     _manoeuvre.add_args(p)
@@ -90,7 +106,20 @@ def _validate(args) -> None:
         raise CliError("--scenario applies to `optimise deploy` only")
     if args.verify_n_max not in (0,) and args.verify_n_max < 3:
         raise CliError(f"--verify-n-max must be 0 (skip) or >= 3, got {args.verify_n_max}")
-    if args.verify_n_max:
+    chain = args.model == "chain"
+    for flag, v in (("--model", args.model), ("--n-max", args.n_max),
+                    ("--bending-weight", args.bending_weight),
+                    ("--two-body-steps", args.two_body_steps)):
+        if v is not None and args.target != "deploy":
+            raise CliError(f"{flag} applies to `optimise deploy` only")
+        if v is not None and flag != "--model" and not chain:
+            raise CliError(f"{flag} applies to `optimise deploy --model chain` only")
+    if chain:
+        check_size("--n-max", 10 if args.n_max is None else args.n_max, 3,
+                   lambda n: chain_bytes(2001, n))
+        if args.two_body_steps is not None:
+            check_size("--two-body-steps", args.two_body_steps, 1, lambda k: _STEP_BYTES * k)
+    if args.verify_n_max and not chain:
         check_size("--verify-n-max", args.verify_n_max, 3, lambda n: chain_bytes(2001, n))
     if args.out:
         try:
@@ -181,6 +210,8 @@ def run_optimise(args) -> int:
             run = eqx.filter_jit(lambda p, x: p.run(x))
             for name in ("baseline", "optimum"):
                 runs[name] = run(prob, jnp.asarray(rep[name]["x"]))
+    elif args.model == "chain":
+        return _run_chain(args, steps, callback, close_progress)
     else:
         from ..design.deploy import _run_n
 
@@ -217,6 +248,64 @@ def run_optimise(args) -> int:
               f"constraint g = {max(rep['optimum']['constraints']):.3g}; "
               f"gradient check rel. error = {'skipped' if gc is None else f'{gc:.2e}'}; "
               f"grid ({summary['grid']['members']} points) confirmed = "
+              f"{summary['grid']['confirmed']}")
+    ok = rep["feasible"] and rep["optimum"]["success"]
+    return 0 if ok else 1
+
+
+def _run_chain(args, steps, callback, close_progress) -> int:
+    """``optimise deploy --model chain``: :func:`tether_jax.design.chain_deploy_report`."""
+    import jax.numpy as jnp
+
+    from .. import design
+    from ..design.deploy import _run_n
+
+    T_min = 0.02 if args.min_tension is None else args.min_tension
+    scenario = args.scenario or "1"
+    n_max = 10 if args.n_max is None else args.n_max
+    problem = design.chain_problem(scenario=scenario, n_max=n_max, min_tension=T_min,
+                                   window=args.window,
+                                   bending_weight=1.0 if args.bending_weight is None
+                                   else args.bending_weight)
+    rep = design.chain_deploy_report(
+        scenario=scenario, problem=problem, steps=steps,
+        two_body_steps=args.two_body_steps or steps,
+        learning_rate=args.learning_rate or 0.05, check=not args.no_check,
+        grid_points=args.grid_points, grid_half_width=args.grid_half_width,
+        grid_vmap=not args.grid_sequential, callback=callback)
+    close_progress()
+    names = ("baseline", "two_body_optimum", "optimum")
+    summary = {k: rep[k] for k in ("names", "improvement", "improvement_over_two_body",
+                                   "feasible", "problem", *names)}
+    gc = rep["gradient_check"]
+    summary["gradient_check_max_rel_error"] = None if gc is None else gc["max_rel_error"]
+    g = rep["grid"]
+    summary["grid"] = {k: g[k] for k in ("best_x", "best_objective", "centre_objective",
+                                         "centre_feasible", "confirmed")}
+    summary["grid"]["members"] = int(len(g["objective"]))
+    if args.out:
+        files = []
+        for name in names:  # the law as `tether-jax deploy --params` reads it
+            path = os.path.join(args.out, f"{name}_params.json")
+            with open(path, "w", encoding="utf-8") as fh:
+                json.dump(rep[name]["params"], fh, indent=1)
+            files.append(path)
+            rep[name]["deploy_args"] = [path if a == "PARAMS.json" else a
+                                        for a in rep[name]["deploy_args"]]
+        runs = {f"{name} (N = {n_max})": _run_n(problem, jnp.asarray(rep[name]["x"]), n_max)
+                for name in names}
+        summary["files"] = files + _write(args, rep, runs, T_min)
+    if args.json:
+        emit_json(summary)
+    else:
+        for name in names:
+            e = rep[name]
+            print(f"{name}: objective {e['objective']:.5g}, libration RMS "
+                  f"{e['libration_rms']:.4g} rad, bending RMS {e['bending_rms']:.4g} rad, "
+                  f"max d {e['d_max']:.4g} m, T_min {e['T_min']:.5g} N")
+        print(f"optimise deploy --model chain (N_max = {n_max}): x{rep['improvement']:.3g} "
+              f"over the paper, x{rep['improvement_over_two_body']:.3g} over the two-body "
+              f"optimum; grid ({summary['grid']['members']} points) confirmed = "
               f"{summary['grid']['confirmed']}")
     ok = rep["feasible"] and rep["optimum"]["success"]
     return 0 if ok else 1

@@ -6,7 +6,9 @@
 - :mod:`tether_jax.design.deploy`: the scenario-1 deployment law (consistent with (23) by
   construction) or scenario 2's stage-1 tension T0 and brake fraction, minimising the
   post-deployment libration subject to a minimum tension on the two-body model, verified
-  on the N-mass chain with bead insertion.
+  on the N-mass chain with bead insertion; or on that chain with drag, the bending in the
+  objective (:func:`chain_deploy_report`). Laws in ``_deploy_laws``, reports in
+  ``_deploy_report``.
 
 Shared machinery: :class:`Box` (bounds by reparametrisation), :func:`soft_min`,
 :func:`optimise` (compiled value-and-Jacobian plus a small optax step),
@@ -27,23 +29,30 @@ from ._optim import grid_search as grid_search
 from ._optim import objective_and_constraints as objective_and_constraints
 from ._optim import optimise as optimise
 from ._optim import soft_min as soft_min
-from .deploy import DEPLOY_NAMES as DEPLOY_NAMES
-from .deploy import TENSION_NAMES as TENSION_NAMES
+from ._deploy_laws import DEPLOY_NAMES as DEPLOY_NAMES
+from ._deploy_laws import TENSION_NAMES as TENSION_NAMES
+from ._deploy_laws import SmoothKinematicLaw as SmoothKinematicLaw
+from ._deploy_laws import SmoothTensionLaw as SmoothTensionLaw
+from ._deploy_laws import default_deploy_box as default_deploy_box
+from ._deploy_laws import default_tension_box as default_tension_box
+from ._deploy_laws import design_from_law as design_from_law
+from ._deploy_laws import law_from_design as law_from_design
+from ._deploy_laws import paper_deploy_design as paper_deploy_design
+from ._deploy_laws import paper_tension_design as paper_tension_design
+from ._deploy_laws import tension_design_from_law as tension_design_from_law
+from ._deploy_laws import tension_law_from_design as tension_law_from_design
+from ._deploy_report import chain_deploy_report as chain_deploy_report
+from ._deploy_report import chain_metrics as chain_metrics
+from ._deploy_report import chain_problem as chain_problem
+from ._deploy_report import deploy_report as deploy_report
+from ._deploy_report import law_params as law_params
+from ._deploy_report import resimulate as resimulate
 from .deploy import DeployDesignProblem as DeployDesignProblem
 from .deploy import DeployRun as DeployRun
-from .deploy import SmoothKinematicLaw as SmoothKinematicLaw
-from .deploy import SmoothTensionLaw as SmoothTensionLaw
-from .deploy import default_deploy_box as default_deploy_box
-from .deploy import default_tension_box as default_tension_box
-from .deploy import deploy_report as deploy_report
+from .deploy import SmoothInflationChain as SmoothInflationChain
+from .deploy import bending_measure as bending_measure
 from .deploy import deployment_summary as deployment_summary
-from .deploy import design_from_law as design_from_law
-from .deploy import law_from_design as law_from_design
 from .deploy import libration_measure as libration_measure
-from .deploy import paper_deploy_design as paper_deploy_design
-from .deploy import paper_tension_design as paper_tension_design
-from .deploy import tension_design_from_law as tension_design_from_law
-from .deploy import tension_law_from_design as tension_law_from_design
 from .deploy import verify_deployment as verify_deployment
 from .tow import TOW_NAMES as TOW_NAMES
 from .tow import RampedTow as RampedTow

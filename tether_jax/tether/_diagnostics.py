@@ -64,10 +64,12 @@ def _one(model: BeadChain, t, y: ChainState, config: ChainConfig, frame: str):
     p1, pn = y.position[0], y.position[-1]
     seg = pn - p1
     s = jnp.clip((y.position - p1[None]) @ seg / jnp.dot(seg, seg), 0.0, 1.0)
-    dist = jnp.linalg.norm(y.position - (p1[None] + s[:, None] * seg[None]), axis=-1)
+    off = y.position - (p1[None] + s[:, None] * seg[None])
+    dist2 = jnp.sum(off * off, axis=-1)
     slot = jnp.arange(n)
-    interior = (slot >= config.first) & (slot < n - 1)
-    d = jnp.max(jnp.where(interior, dist, 0.0))
+    # the norm only where it is > 0: its gradient at 0 (the end points, the reel) is NaN
+    interior = (slot >= config.first) & (slot < n - 1) & (dist2 > 0.0)
+    d = jnp.max(jnp.where(interior, jnp.sqrt(jnp.where(interior, dist2, 1.0)), 0.0))
     rho = model.environment.density(t, y.position[-1])
     first = config.first
     dr = y.position[first] - y.position[0]
