@@ -10,9 +10,11 @@ error is read off by log-log interpolation along the ladder. Same process, in or
   (it keeps every segment's stretching rate zero, so the velocity constraints hold),
   sharded over all local devices (``shard_map`` over a 1-D mesh, as
   :mod:`tether_jax.studies.sweep` does; on CPU one XLA host device per core, set here
-  through ``XLA_FLAGS`` unless given), each device mapping its members ``--map-batch`` at
-  a time (``jax.lax.map``; 0: all at once, i.e. ``vmap``); the first 8 members' errors are
-  measured against their own tight solutions;
+  through ``XLA_FLAGS`` unless given), each device mapping its members ``MAP_BATCH`` at
+  a time (``jax.lax.map``; 0: all at once, i.e. ``vmap``) with the solvers of
+  ``--batch-configs`` (``dopri8_unrolled`` is the vmap-friendly Dopri8); at the loosest
+  ladder tolerance whose single-orbit error is within the target; the first 8 members'
+  errors are measured against their own tight solutions;
 - heyoka.py (when installed): the same equations as expressions (J2 in ECI, which equals
   the ECEF form for an axisymmetric field; the same algebraic Bowring geodetic height and
   co-rotating exponential drag; the tensions by an unrolled Thomas algorithm), one orbit
@@ -369,10 +371,12 @@ def main(argv=None):
     ap.add_argument("--jax-tols", default="1e-7,1e-8,5e-9,2e-9,1e-9,5e-10,2e-10,1e-10,1e-11")
     ap.add_argument(
         "--batch-configs",
-        default="dopri8_unrolled:0,dopri8:1",
+        default=None,
         help="comma list of SOLVER:MAP_BATCH for the batch, the first one reported as "
         "batch_orbits_per_s; MAP_BATCH: members each device solves at once (lax.map "
-        "batch_size), 0: all of its members at once (vmap)",
+        "batch_size), 0: all of its members at once (vmap). Default on CPU "
+        "'dopri8_unrolled:0,dopri8:1' (vmap per core; then one member at a time per core), "
+        "on an accelerator 'dopri8_unrolled:0'",
     )
     ap.add_argument("--scipy-tols", default="1e-8,1e-9,1e-10,1e-11,1e-12")
     ap.add_argument("--no-scipy", action="store_true")
@@ -387,6 +391,9 @@ def main(argv=None):
     args = ap.parse_args(argv)
     loose = [float(x) for x in args.loose_errors.split(",") if x]
     devices = jax.devices()
+    if args.batch_configs is None:
+        cpu = devices[0].platform == "cpu"
+        args.batch_configs = "dopri8_unrolled:0,dopri8:1" if cpu else "dopri8_unrolled:0"
     out = {
         "n": args.n,
         "t_end_s": T_ORBIT,
