@@ -84,6 +84,7 @@ def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
         solver=o["solver"],
         max_steps=o["max_steps"],
         throw=False,
+        batched=True,  # the sweep vmaps this function: the state layout XLA vectorises
     )
     out = tow_summaries(res, params)
     if o["critical_length"]:

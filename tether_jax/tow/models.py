@@ -14,6 +14,13 @@ Each model writes a Lagrangian on *extended* coordinates ``(..., l1)``, the teth
 length included: the dynamics hold ``l1`` fixed, and the generalised constraint force
 that keeps it fixed is the tether tension (:meth:`AbstractTowModel.tension`).
 
+That Lagrangian is the one definition of each model. Two evaluations derive from it: the
+*lean* equations (:mod:`tether_jax.tow._lean`, generated from ``lagrangian_ext`` by
+``python -m tether_jax.tow._generate``, see :mod:`tether_jax.derive`), which the vector
+field, the accelerations and the tension use; and the autodiff reference
+(``reference_accelerations``, ``reference_tension``: :mod:`tether_jax.lagrangian` at every
+call), which the tests hold the lean equations to.
+
 Positions ``R_i`` (tug, debris centre of mass, fuel) are measured from the system's
 centre of mass in orbital-frame components; ``sum_i m_i R_i = 0`` is built in.
 
@@ -41,6 +48,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .. import lagrangian as lg
+from . import _lean
 from .params import TowParams
 
 
@@ -101,8 +109,9 @@ class AbstractTowModel(eqx.Module):
     """A slosh-tow model: a Lagrangian on extended coordinates ``(..., l1)``.
 
     Subclasses define :meth:`lagrangian_ext` (and :meth:`force_ext` when some force has
-    no potential); everything else (accelerations, vector field, tension, energy,
-    linearisation) is derived here by autodiff.
+    no potential); everything else is derived from them: the accelerations, vector field
+    and tension by the generated lean equations (:mod:`tether_jax.tow._lean`), energy,
+    linearisation and the ``reference_*`` methods by autodiff.
     """
 
     params: eqx.AbstractVar[TowParams]
@@ -137,7 +146,18 @@ class AbstractTowModel(eqx.Module):
         return lg.mass_matrix(self.lagrangian, q, jnp.zeros_like(q))
 
     def accelerations(self, q: Array, qd: Array) -> Array:
-        """Generalised accelerations from Lagrange's equations."""
+        """Generalised accelerations from Lagrange's equations (the lean equations)."""
+        return jnp.stack(self.lean_accelerations(q, qd))
+
+    def lean_accelerations(self, q, qd) -> tuple[Array, ...]:
+        """The accelerations as a tuple of scalars (:mod:`tether_jax.tow._lean`).
+
+        ``q``, ``qd``: sequences (or 1-D arrays) of the model's coordinates and rates.
+        """
+        return getattr(_lean, f"{self.name}_accelerations")(q, qd, self.params)
+
+    def reference_accelerations(self, q: Array, qd: Array) -> Array:
+        """Accelerations by autodiff of the Lagrangian (the reference of the lean ones)."""
         return lg.accelerations(self.lagrangian, self.force, q, qd)
 
     def vector_field(self, t, y: tuple[Array, Array], args=None) -> tuple[Array, Array]:
@@ -145,14 +165,37 @@ class AbstractTowModel(eqx.Module):
         q, qd = y
         return qd, self.accelerations(q, qd)
 
+    def flat_vector_field(self, t, y: Array, args=None) -> Array:
+        """``dy/dt`` for the flat state ``y = (q, qd)`` of shape ``(2 n_dof,)``.
+
+        The layout :func:`tether_jax.tow.simulate` integrates (one array: fewer
+        operations per solver step than a tuple of arrays).
+        """
+        n = self.n_dof
+        return jnp.stack([*(y[i] for i in range(n, 2 * n)),
+                          *self.lean_accelerations(y[:n], y[n:])])
+
+    def scalar_vector_field(self, t, y: tuple[Array, ...], args=None) -> tuple[Array, ...]:
+        """:meth:`flat_vector_field` on a tuple of ``2 n_dof`` scalars (the state layout
+        that XLA vectorises best when a solve is vmapped)."""
+        n = self.n_dof
+        return (*y[n:], *self.lean_accelerations(y[:n], y[n:]))
+
     def tension(self, q: Array, qd: Array, qdd: Array | None = None) -> Array:
         """Tether tension [N] (positive = taut; <= 0 means the tether would go slack).
 
         The tension is the constraint force that keeps the tether length at ``l1``:
-        ``T = -(d/dt dL/dl1' - dL/dl1 - Q_l1)`` along the motion.
+        ``T = -(d/dt dL/dl1' - dL/dl1 - Q_l1)`` along the motion (the lean equations;
+        :meth:`reference_tension` by autodiff).
         """
         if qdd is None:
-            qdd = self.accelerations(q, qd)
+            qdd = self.lean_accelerations(q, qd)
+        return getattr(_lean, f"{self.name}_tension")(q, qd, qdd, self.params)[0]
+
+    def reference_tension(self, q: Array, qd: Array, qdd: Array | None = None) -> Array:
+        """:meth:`tension` by autodiff of ``lagrangian_ext`` (the reference)."""
+        if qdd is None:
+            qdd = self.reference_accelerations(q, qd)
         qe, qde = self._extend(q, qd)
         qdde = jnp.append(qdd, 0.0)
         k = self.n_dof

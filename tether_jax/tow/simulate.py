@@ -74,7 +74,8 @@ def linear_response(
 
 @eqx.filter_jit
 def _simulate(
-    params, angles0, rates0, t_end, n_out, model, rtol, atol, solver, max_steps, throw, progress
+    params, angles0, rates0, t_end, n_out, model, rtol, atol, solver, max_steps, throw, progress,
+    batched,
 ):
     ts = jnp.linspace(0.0, t_end, n_out)
     if model == "linear":
@@ -100,9 +101,11 @@ def _simulate(
             zero,
         )
     m = make_model(params, model)
-    y0 = m.initial_state(angles0, rates0)
+    y0 = jnp.concatenate(m.initial_state(angles0, rates0))
+    if batched:
+        y0 = tuple(y0[i] for i in range(y0.shape[0]))
     sol = integrate(
-        m.vector_field,
+        m.scalar_vector_field if batched else m.flat_vector_field,
         y0,
         ts,
         rtol=rtol,
@@ -112,7 +115,8 @@ def _simulate(
         throw=throw,
         progress=progress,
     )
-    qs, qds = sol.ys
+    ys = jnp.stack(sol.ys, axis=-1) if batched else sol.ys
+    qs, qds = ys[:, : m.n_dof], ys[:, m.n_dof :]
     tension = jax.vmap(m.tension)(qs, qds)
     if m.n_orbit:
         radius, nu = qs[:, 0], qs[:, 1]
@@ -149,6 +153,7 @@ def simulate(
     max_steps: int = 200_000,
     throw: bool = True,
     progress: bool = False,
+    batched: bool = False,
 ) -> TowResult:
     """Simulate the slosh tow from initial angles.
 
@@ -171,6 +176,11 @@ def simulate(
         throw: raise on solver failure; pass ``False`` under ``vmap`` and read
             ``success``.
         progress: show diffrax's progress meter.
+        batched: pass ``True`` when ``simulate`` is vmapped (as the sweeps do): the solver
+            state is then a tuple of scalars, which XLA vectorises over the batch (about
+            twice the throughput of one array there, see docs/performance.md); the
+            default, one array, is fastest for a single trajectory. Same equations; the steps agree up to rounding (static: a new
+            value recompiles).
 
     Returns:
         :class:`TowResult`.
@@ -204,4 +214,5 @@ def simulate(
         max_steps,
         throw,
         progress,
+        batched,
     )
