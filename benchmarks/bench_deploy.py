@@ -435,7 +435,7 @@ def main(argv=None):
     out["jax_wall_s_at_target_error"] = _at_error(pairs, args.target_error)
     out["jax_wall_s_at_loose_errors"] = {str(e): _at_error(pairs, e) for e in loose}
     # batch: members within the target error, sharded over all devices
-    tol_b = _tol_for(ladder, args.target_error)
+    tol_b = _tol_for(ladder, args.target_error) or min(x["tol"] for x in ladder)
     ys = _members(y0, args.batch)
     nd = len(devices)
     padded = -(-args.batch // nd) * nd
