@@ -110,3 +110,56 @@ def test_from_json_round_trip():
     p = ThrustProfile.from_json({"t": [0, 100, 250.5], "F": [0, 2, 1.5]})
     assert ThrustProfile.from_json(p.as_dict()).as_dict() == p.as_dict()
     assert p.as_dict() == {"t": [0.0, 100.0, 250.5], "F": [0.0, 2.0, 1.5]}
+
+
+# ---- tether-jax tow simulate --thrust-profile ----
+
+
+def _cli(argv):
+    import contextlib
+    import io
+
+    from tether_jax.cli import main
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        rc = main(["tow", "simulate", *argv])
+    return rc, out.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("profile", "extra", "match"),
+    [
+        ({"t": [0, 50, 40], "F": [0, 2, 2]}, ["--model", "spatial"],
+         r"--thrust-profile: `t` must be strictly increasing, got t\[2\] = 40.0"),
+        ({"t": [0, 50], "F": [0, -2]}, ["--model", "spatial"],
+         r"--thrust-profile: F\[1\] must be finite and >= 0"),
+        ({"t": [0, 50]}, ["--model", "spatial"], "--thrust-profile: missing key 'F'"),
+        ({"t": [0, 50], "F": [1, 2]}, ["--model", "spatial", "--F", "2"],
+         "replaces the constant thrust"),
+        ({"t": [0, 50], "F": [1, 2]}, ["--model", "paper"], "--model paper takes a constant"),
+    ],
+)
+def test_cli_bad_profiles_exit_2_naming_what_is_wrong(tmp_path, capsys, profile, extra, match):
+    import json
+    import re
+
+    path = tmp_path / "profile.json"
+    path.write_text(json.dumps(profile))
+    rc, _ = _cli(["--thrust-profile", str(path), *extra, "--json"])
+    err = capsys.readouterr().err
+    assert rc == 2 and re.search(match, err) and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.slow
+def test_cli_constant_profile_equals_constant_thrust(tmp_path):
+    import json
+
+    path = tmp_path / "profile.json"
+    path.write_text(json.dumps({"t": [0.0], "F": [2.0]}))
+    common = ["--model", "spatial", "--tether", "elastic", "--t-end", "50", "--n-out", "3",
+              "--json"]
+    rc1, a = _cli(["--thrust-profile", str(path), *common])
+    rc2, b = _cli(["--F", "2", *common])
+    assert rc1 == rc2 == 0
+    np.testing.assert_allclose(json.loads(a)["tension"], json.loads(b)["tension"], rtol=1e-12)

@@ -113,6 +113,28 @@ def _frequencies(args) -> int:
     return 0
 
 
+def _thrust_profile(args):
+    """The ``--thrust-profile`` file as a :class:`~tether_jax.tow.thrust.ThrustProfile`
+    (``None`` without one); it replaces the constant thrust, so ``--F`` or ``F`` in
+    ``--params`` with it is an error."""
+    if args.thrust_profile is None:
+        return None
+    from ..tow.thrust import ThrustProfile
+
+    if args.p_F is not None or (args.params and "F" in load_json_object(args.params)):
+        raise CliError("--thrust-profile replaces the constant thrust: give it without --F "
+                       "(and without F in --params)")
+    data = load_json_object(args.thrust_profile, "--thrust-profile")
+    try:
+        profile = ThrustProfile.from_json(data, name="--thrust-profile")
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    if args.model != "spatial":
+        raise CliError(f"--thrust-profile: --model {args.model} takes a constant --F for now "
+                       f"(the profile reaches --model spatial only)")
+    return profile
+
+
 def _simulate(args) -> int:
     import numpy as np
 
@@ -125,6 +147,7 @@ def _simulate(args) -> int:
     check_size("--n-out", args.n_out, 2, lambda k: 2048 * k)
     for name in ("rtol", "atol"):
         check_range(f"--{name}", getattr(args, name), 0.0, 1.0, lo_open=True)
+    args.thrust_profile_obj = _thrust_profile(args)
     if args.model == "spatial":
         return tow_spatial.simulate(args, p, args.line_file_values)
     tow_spatial.check_planar(args)
@@ -231,6 +254,12 @@ def register(sub) -> None:
     tow_spatial.add_spatial_args(s, simulate=True)
     s.add_argument("--rtol", type=finite_float("--rtol"), default=1e-11)
     s.add_argument("--atol", type=finite_float("--atol"), default=1e-12)
+    s.add_argument(
+        "--thrust-profile",
+        metavar="FILE.json",
+        help='thrust F(t) instead of --F: {"t": [s, strictly increasing from >= 0], '
+        '"F": [N, >= 0]}, linear between knots, the last value held (--model spatial)',
+    )
     s.add_argument("--out", metavar="DIR", help="also write CSV data and a PNG figure here")
     s.add_argument("--progress", action="store_true", help="show the solver's progress meter")
     s.set_defaults(func=_simulate)

@@ -112,6 +112,7 @@ def simulate(args, p, file_values) -> int:
         p, angles0, rates0, line=line, tether=tether, gravity=gravity,
         thrust_along_tether=bool(args.thrust_along_tether), stretch0=args.stretch0,
         t_end=args.t_end, n_out=args.n_out, rtol=args.rtol, atol=args.atol,
+        thrust_profile=getattr(args, "thrust_profile_obj", None),
     )
     success = bool(res.success)
     n = int(res.num_segments)

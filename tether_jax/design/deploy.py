@@ -262,7 +262,9 @@ class DeployDesignProblem(eqx.Module):
 
     def __call__(self, x: Float[Array, " vars"]) -> Evaluation:
         r = self.run(x)
-        objective = libration_measure(r) + self.bending_weight * bending_measure(r)
+        objective = libration_measure(r)
+        if self.n_max > 2:  # the two-body model does not bend
+            objective = objective + self.bending_weight * bending_measure(r)
         if self.n_max > 2:  # every segment, on the grid and at every accepted step
             t_low = soft_min(jnp.append(r.tension_min, r.min_tension_steps), self.softness)
         elif self.scenario == "1":
