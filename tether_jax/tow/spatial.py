@@ -566,7 +566,7 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, throw):
     else:
         event = None
 
-    def segment(carry, _):
+    def active(carry):
         t0, y, mode, done, nsteps, acc = carry
         t0 = jnp.where(done, t_end, t0)
         saveat = dfx.SaveAt(
@@ -627,6 +627,13 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, throw):
         nsteps = nsteps + jnp.where(done, 0, sol.stats["num_steps"])
         carry = (t1, y1, new_mode, finished, nsteps, (x_acc, xd_acc, mode_acc))
         return carry, (rec, ok | done)
+
+    def skip(carry):  # after t_end: nothing to integrate (a real branch unless vmapped)
+        nan, f = jnp.full((), jnp.nan), jnp.array(False)
+        return carry, ((nan, nan, f, nan, nan, nan, nan, jnp.full((), jnp.inf)), jnp.array(True))
+
+    def segment(carry, _):
+        return jax.lax.cond(carry[3], skip, active, carry)
 
     nx = y0[0].shape[0]
     nan_grid = jnp.full((ts.shape[0], nx), jnp.nan)
