@@ -10,6 +10,9 @@ designs on the N-mass chain with bead insertion and drag instead, with the bendi
 in the objective and the tension floor at every step, and compares the two-body optimum
 re-simulated there (each law also as ``tether-jax deploy --params`` keys, with the
 ``deploy`` arguments that reproduce its numbers).
+``tow --manoeuvre burn --delta-v DV [--compare-shapers]``: the burn of the spatial elastic
+tow, classical input shapers against a gradient-designed few-knot thrust profile
+(:mod:`tether_jax.cli._manoeuvre`, :mod:`tether_jax.design.manoeuvre`).
 Each run checks the gradient against central differences at the start, optimises, and
 confirms the optimum on a vmapped grid. ``--out DIR`` writes ``optimum.json`` (everything
 but the per-step history), ``history.json`` and PNG figures.

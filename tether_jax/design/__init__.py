@@ -10,6 +10,10 @@
   objective (:func:`chain_deploy_report`). Laws in ``_deploy_laws``, reports in
   ``_deploy_report``.
 
+- :mod:`tether_jax.design.manoeuvre` and :mod:`tether_jax.design.shapers`: the ``burn``
+  manoeuvre of the spatial elastic tow, a free few-knot thrust profile against the
+  classical input shapers (step, Posicast, ZV, ZVD, multi-mode ZVD, bang-off-bang).
+
 Shared machinery: :class:`Box` (bounds by reparametrisation), :func:`soft_min`,
 :func:`optimise` (compiled value-and-Jacobian plus a small optax step),
 :func:`check_gradient` and :func:`check_design_gradient` (central finite differences),
