@@ -437,7 +437,8 @@ class SpatialTow(eqx.Module):
         """Initial ``(x, x')`` (see :func:`simulate_spatial` for the conventions).
 
         The elastic and bead tethers start stretched by ``stretch0`` [m] (total), by
-        default ``T0 l1 / EA`` with ``T0`` the rigid tether's tension in the same state.
+        default (``None`` or NaN) ``T0 l1 / EA`` with ``T0`` the rigid tether's tension in
+        the same state.
         """
         angles0 = jnp.asarray(angles0, float)
         rates0 = jnp.asarray(rates0, float)
@@ -697,7 +698,8 @@ def simulate_spatial(
         gravity: ``"paper"`` or ``"exact"``.
         thrust_along_tether: thrust along the tether instead of ``+x0``.
         stretch0: initial total stretch [m] of an elastic or bead tether (default: the
-            rigid tether's tension in the same state, ``T0 l1 / EA``); ignored for rigid.
+            rigid tether's tension in the same state, ``T0 l1 / EA``; NaN means the same);
+            ignored for rigid.
         thrust_profile: :class:`~tether_jax.tow.thrust.ThrustProfile` ``F(t)``
             replacing the constant ``params.F`` (traced: new knot values do not recompile).
         t_end, n_out: ``n_out`` equally spaced save times from 0 to ``t_end`` [s].
