@@ -41,7 +41,7 @@ def test_notebook_executes(path, tmp_path):
 
 def test_notebooks_are_stored_without_outputs():
     """The repository keeps the notebooks without outputs (README: Layout)."""
-    assert len(NOTEBOOKS) == 3
+    assert len(NOTEBOOKS) == 4
     for path in NOTEBOOKS:
         nb = nbformat.read(path, as_version=4)
         stored = [i for i, c in enumerate(nb.cells)
