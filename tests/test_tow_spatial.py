@@ -391,3 +391,23 @@ def test_cli_bad_input_exits_2(capsys, argv, needle):
 def test_cli_spatial_options_refused_for_planar_models(capsys):
     rc, _, err = _cli(capsys, "tow", "simulate", "--model", "paper", "--beta0", "0.1")
     assert rc == 2 and "--beta0" in err
+
+
+def test_sweep_variant_spatial():
+    """``variant = "spatial"`` in a sweep: members equal single runs, new fields present."""
+    from tether_jax.studies import parse_config, run_config
+
+    cfg = parse_config({
+        "sweep": {"model": "tow", "chunk_size": 2},
+        "model": {"variant": "spatial", "tether": "elastic", "t_end": 30.0, "n_out": N_OUT,
+                  "rtol": 1e-11, "atol": 1e-12},
+        "grid": {"EA": [1e4, 1e5], "F": [2.0], "l1": [30.0]},
+    })
+    ds = run_config(cfg, progress=False).dataset
+    assert bool(ds["success"].all()) and "max_tension" in ds and "collision" in ds
+    one = simulate_spatial(CASE1, A0, line=TetherLine(EA=1e5), tether="elastic", t_end=30.0,
+                           n_out=N_OUT)
+    got = float(ds["max_tension"].values.ravel()[1])
+    assert np.isclose(got, float(one.max_tension), rtol=1e-9)
+    assert np.isclose(float(ds["min_tug_debris_distance"].values.ravel()[1]),
+                      float(one.min_distance), rtol=1e-12)

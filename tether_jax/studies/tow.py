@@ -32,6 +32,10 @@ INITIAL = {
 }
 """Initial attitude [rad] and rates [rad/s]: the paper's case (0.1, 0.3, 0) rad."""
 
+SPATIAL_INITIAL = {"beta0": 0.0, "beta_rate0": 0.0, "chi0": 0.0}
+"""``variant = "spatial"`` only: tether out of the plane [rad] and its rate [rad/s], fuel
+out of the debris' plane [rad] (:func:`tether_jax.tow.simulate_spatial`)."""
+
 
 def tow_summaries(result, params) -> dict[str, Any]:
     """Per-member summaries of one :class:`tether_jax.tow.TowResult`.
@@ -63,11 +67,43 @@ def tow_summaries(result, params) -> dict[str, Any]:
     }
 
 
+def _summarise_spatial(params, p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
+    """``variant = "spatial"``: the planar summaries plus ``max_tension`` [N] and
+    ``collision``, extrema located on the solution (:class:`tether_jax.tow.SpatialTowResult`)."""
+    from ..tow.spatial import LINE_BOUNDS, TetherLine, simulate_spatial
+
+    line = TetherLine(**{k: jnp.asarray(p[k], float) for k in LINE_BOUNDS}, beads=o["beads"])
+    f = lambda *ks: jnp.stack([jnp.asarray(p[k], float) for k in ks])
+    res = simulate_spatial(
+        params, f("theta0", "alpha0", "phi0", "beta0", "chi0"),
+        f("theta_rate0", "alpha_rate0", "phi_rate0", "beta_rate0"), line=line,
+        tether=o["tether"], t_end=o["t_end"], n_out=o["n_out"], rtol=o["rtol"],
+        atol=o["atol"], max_steps=o["max_steps"],
+    )
+    peak = jnp.max(jnp.abs(res.angles), axis=0)
+    return {
+        "max_abs_theta": peak[0],
+        "max_abs_alpha": peak[1],
+        "max_abs_phi": peak[2],
+        "max_abs_attitude": jnp.max(jnp.abs(res.angles[:, 0] + res.angles[:, 1])),
+        "max_abs_beta": peak[3],
+        "min_tension": jnp.min(res.tension),
+        "max_tension": res.max_tension,
+        "slack": res.slack,
+        "min_tug_debris_distance": res.min_distance,
+        "collision": res.collision,
+        "num_steps": res.num_steps,
+        "success": res.success,
+    }
+
+
 def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
     from ..tow import TowParams, critical_length, simulate
     from ..tow.params import PARAM_NAMES
 
     params = TowParams(**{k: jnp.asarray(p[k], float) for k in PARAM_NAMES})
+    if o["variant"] == "spatial":
+        return _summarise_spatial(params, p, o)
     angles0 = jnp.stack([jnp.asarray(p[k], float) for k in ("theta0", "alpha0", "phi0")])
     rates0 = jnp.stack(
         [jnp.asarray(p[k], float) for k in ("theta_rate0", "alpha_rate0", "phi_rate0")]
@@ -98,8 +134,12 @@ def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
 def _check(p: Mapping[str, Any]) -> None:
     from ..tow.params import check_value
 
+    from ..tow.spatial import LINE_BOUNDS, TetherLine
+
     for k, v in p.items():
-        if k in INITIAL:
+        if k in LINE_BOUNDS:
+            TetherLine(**{k: np.asarray(v)})  # ValueError naming the parameter
+        elif k in INITIAL or k in SPATIAL_INITIAL:
             if not np.all(np.isfinite(np.asarray(v))):
                 raise ValueError(f"`{k}` must be finite.")
         else:
@@ -111,9 +151,11 @@ def tow_model() -> SweepModel:
     initial attitude ``theta0, alpha0, phi0`` [rad] and rates ``*_rate0`` [rad/s]."""
     from ..tow import MODEL_NAMES, TowParams
     from ..tow.params import PARAM_NAMES
+    from ..tow.spatial import LINE_BOUNDS, TETHERS, TetherLine
 
-    defaults = TowParams()
+    defaults, line = TowParams(), TetherLine()
     parameters = {k: float(getattr(defaults, k)) for k in PARAM_NAMES} | INITIAL
+    parameters |= {k: float(getattr(line, k)) for k in LINE_BOUNDS} | SPATIAL_INITIAL
     return SweepModel(
         name="tow",
         parameters=parameters,
@@ -121,9 +163,13 @@ def tow_model() -> SweepModel:
             "variant": Option(
                 "paper",
                 str,
-                "tow model: paper | exact | orbit | linear",
-                choices=tuple(MODEL_NAMES),
+                "tow model: paper | exact | orbit | linear | spatial",
+                choices=(*MODEL_NAMES, "spatial"),
             ),
+            "tether": Option(
+                "elastic", str, "spatial variant: rigid | elastic | beads", choices=TETHERS
+            ),
+            "beads": Option(4, int, "spatial variant, bead tether: number of beads", lo=1),
             "t_end": Option(3000.0, float, "horizon [s]", lo=0.0, lo_open=True),
             "n_out": Option(301, int, "save times over [0, t_end] (slack/peaks use them)", lo=2),
             "rtol": Option(1e-9, float, "relative tolerance", lo=0.0, lo_open=True),
