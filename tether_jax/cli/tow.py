@@ -129,9 +129,9 @@ def _thrust_profile(args):
         profile = ThrustProfile.from_json(data, name="--thrust-profile")
     except ValueError as e:
         raise CliError(str(e)) from None
-    if args.model != "spatial":
-        raise CliError(f"--thrust-profile: --model {args.model} takes a constant --F for now "
-                       f"(the profile reaches --model spatial only)")
+    if args.model == "linear":
+        raise CliError("--thrust-profile: --model linear is linearised about a constant "
+                       "thrust; use paper, exact, orbit or spatial")
     return profile
 
 
@@ -164,6 +164,7 @@ def _simulate(args) -> int:
         atol=args.atol,
         throw=False,
         progress=args.progress,
+        thrust_profile=args.thrust_profile_obj,
     )
     success = bool(res.success)
     out = {
@@ -258,7 +259,7 @@ def register(sub) -> None:
         "--thrust-profile",
         metavar="FILE.json",
         help='thrust F(t) instead of --F: {"t": [s, strictly increasing from >= 0], '
-        '"F": [N, >= 0]}, linear between knots, the last value held (--model spatial)',
+        '"F": [N, >= 0]}, linear between knots, the last value held (not --model linear)',
     )
     s.add_argument("--out", metavar="DIR", help="also write CSV data and a PNG figure here")
     s.add_argument("--progress", action="store_true", help="show the solver's progress meter")

@@ -10,6 +10,7 @@ from .._config import require_x64
 from ..solve import integrate
 from .models import MODELS, PaperTow, make_model
 from .params import TowParams
+from .thrust import ThrustProfile
 
 MODEL_NAMES = (*MODELS, "linear")
 """Names accepted by :func:`simulate`'s ``model``: the nonlinear fidelities of
@@ -75,7 +76,7 @@ def linear_response(
 @eqx.filter_jit
 def _simulate(
     params, angles0, rates0, t_end, n_out, model, rtol, atol, solver, max_steps, throw, progress,
-    batched,
+    batched, thrust_profile,
 ):
     ts = jnp.linspace(0.0, t_end, n_out)
     if model == "linear":
@@ -101,11 +102,21 @@ def _simulate(
             zero,
         )
     m = make_model(params, model)
+
+    def at(t):  # the model with the thrust of time t (the lean field takes F as an input)
+        if thrust_profile is None:
+            return m
+        return make_model(eqx.tree_at(lambda p: p.F, params, thrust_profile(t)), model)
+
+    def field(t, y, args):
+        mt = at(t)
+        return (mt.scalar_vector_field if batched else mt.flat_vector_field)(t, y, args)
+
     y0 = jnp.concatenate(m.initial_state(angles0, rates0))
     if batched:
         y0 = tuple(y0[i] for i in range(y0.shape[0]))
     sol = integrate(
-        m.scalar_vector_field if batched else m.flat_vector_field,
+        field,
         y0,
         ts,
         rtol=rtol,
@@ -117,7 +128,7 @@ def _simulate(
     )
     ys = jnp.stack(sol.ys, axis=-1) if batched else sol.ys
     qs, qds = ys[:, : m.n_dof], ys[:, m.n_dof :]
-    tension = jax.vmap(m.tension)(qs, qds)
+    tension = jax.vmap(lambda t, q, qd: at(t).tension(q, qd))(ts, qs, qds)
     if m.n_orbit:
         radius, nu = qs[:, 0], qs[:, 1]
     else:
@@ -154,6 +165,7 @@ def simulate(
     throw: bool = True,
     progress: bool = False,
     batched: bool = False,
+    thrust_profile: ThrustProfile | None = None,
 ) -> TowResult:
     """Simulate the slosh tow from initial angles.
 
@@ -181,6 +193,9 @@ def simulate(
             twice the throughput of one array there, see docs/performance.md); the
             default, one array, is fastest for a single trajectory. Same equations; the steps agree up to rounding (static: a new
             value recompiles).
+        thrust_profile: a :class:`~tether_jax.tow.thrust.ThrustProfile` ``F(t)`` [N]
+            replacing the constant ``params.F`` in the equations and the tension (its
+            knots are traced: new values do not recompile); not with ``"linear"``.
 
     Returns:
         :class:`TowResult`.
@@ -201,6 +216,9 @@ def simulate(
     rates0 = jnp.zeros(3) if rates0 is None else jnp.asarray(rates0, dtype=float)
     if angles0.shape != (3,) or rates0.shape != (3,):
         raise ValueError("`angles0` and `rates0` must have shape (3,): (theta, alpha, phi).")
+    if thrust_profile is not None and model == "linear":
+        raise ValueError("`thrust_profile` needs a nonlinear model (paper, exact, orbit): "
+                         "the linear model is linearised about a constant thrust.")
     return _simulate(
         params,
         angles0,
@@ -215,4 +233,5 @@ def simulate(
         throw,
         progress,
         batched,
+        thrust_profile,
     )
