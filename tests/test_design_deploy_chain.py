@@ -33,6 +33,7 @@ def problem():
     return chain_problem(n_max=4, window=600.0, n_deploy=40, n_post=20, rtol=1e-11, atol=1e-10)
 
 
+@pytest.mark.slow  # ~15 min on 2 loaded cores: the compiled gradient through the insertions
 def test_chain_gradient_through_insertions_matches_central_differences(problem):
     # measured (4 points, drag, inflation over 20 m, bending weight 1, h = 1e-4 |x|):
     # objective 3e-4, constraint 4e-7; the sharp inflation gave 2.1e-2 on the objective
@@ -63,6 +64,7 @@ def test_smoothed_inflation_equals_the_sharp_switch_outside_its_window(problem):
     assert float(jnp.max(jnp.abs(a_s - a_m))) > 0.0
 
 
+@pytest.mark.slow  # ~7 min on 2 loaded cores: a 2-step design and three CLI re-runs
 def test_chain_report_is_reproduced_by_the_deploy_cli(problem, tmp_path):
     rep = chain_deploy_report(problem=problem, steps=2, two_body_x=TWO_BODY_X, check=False,
                               grid_points=0, resim_dt=60.0)
