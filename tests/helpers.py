@@ -12,3 +12,14 @@ def shared_json(relpath: str) -> dict:
     if not path.exists():
         pytest.skip(f"reference {relpath} not available (../shared absent)")
     return json.loads(path.read_text())
+
+
+def communicate_all(procs, timeout: float) -> list[tuple[str, str]]:
+    """``(stdout, stderr)`` of every process; any still running at the end is killed."""
+    try:
+        return [p.communicate(timeout=timeout) for p in procs]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.communicate()

@@ -17,6 +17,8 @@ import tether_jax
 from tether_jax.cli import main
 from tether_jax.studies import load_sweep
 
+from helpers import communicate_all
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -146,13 +148,7 @@ def test_sweep_cli_two_processes_equal_one(tmp_path):
     ]
     one = _cli(cfg, "--out", str(tmp_path / "one"))  # captured output: no progress bar
     procs = [*two, one]
-    try:
-        outputs = [p.communicate(timeout=300) for p in procs]
-    finally:
-        for p in procs:
-            if p.poll() is None:
-                p.kill()
-                p.communicate()
+    outputs = communicate_all(procs, timeout=300)
     for p, (_, err) in zip(procs, outputs, strict=True):
         assert p.returncode == 0, err
     infos = [json.loads(o.strip().splitlines()[-1]) for o, _ in outputs]

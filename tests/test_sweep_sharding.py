@@ -13,6 +13,8 @@ import xarray as xr
 
 from tether_jax.studies import load_sweep, parse_config, run_config
 
+from helpers import communicate_all
+
 # 14 members in chunks of 6: 3 chunks, each padded to 8 = 2 members per device.
 CONFIG = {
     "sweep": {"model": "oscillator", "chunk_size": 6},
@@ -145,12 +147,8 @@ def test_two_processes_after_distributed_initialize_equal_one(tmp_path):
     one = {**TOW, "sweep": {**TOW["sweep"], "chunk_size": 1}}
     try:
         plain = run_config(parse_config(one), progress=False)  # while the two compile
-        outputs = [p.communicate(timeout=400) for p in procs]
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.kill()
-                p.communicate()
+        outputs = communicate_all(procs, timeout=400)
     for p, (_, err) in zip(procs, outputs, strict=True):
         assert p.returncode == 0, err
     infos = [json.loads(o.strip().splitlines()[-1]) for o, _ in outputs]

@@ -131,15 +131,21 @@ def _validate(args) -> None:
             raise CliError(f"--out: cannot create {args.out!r}: {e.strerror}") from None
 
 
+def _checks_summary(rep: dict) -> dict:
+    """The gradient check's largest error and the grid search's verdict of a design report."""
+    gc = rep["gradient_check"]
+    g = rep["grid"]
+    grid = {k: g[k] for k in ("best_x", "best_objective", "centre_objective",
+                              "centre_feasible", "confirmed")}
+    grid["members"] = int(len(g["objective"]))
+    return {"gradient_check_max_rel_error": None if gc is None else gc["max_rel_error"],
+            "grid": grid}
+
+
 def _summary(rep: dict) -> dict:
     out = {k: rep[k] for k in ("names", "baseline", "start", "optimum", "improvement",
                                "feasible", "problem")}
-    gc = rep["gradient_check"]
-    out["gradient_check_max_rel_error"] = None if gc is None else gc["max_rel_error"]
-    g = rep["grid"]
-    out["grid"] = {k: g[k] for k in ("best_x", "best_objective", "centre_objective",
-                                     "centre_feasible", "confirmed")}
-    out["grid"]["members"] = int(len(g["objective"]))
+    out.update(_checks_summary(rep))
     for k in ("fine_check", "validation", "laws", "two_body", "n_mass"):
         if k in rep:
             out[k] = rep[k]
@@ -280,12 +286,7 @@ def _run_chain(args, steps, callback, close_progress) -> int:
     names = ("baseline", "two_body_optimum", "optimum")
     summary = {k: rep[k] for k in ("names", "improvement", "improvement_over_two_body",
                                    "feasible", "problem", *names)}
-    gc = rep["gradient_check"]
-    summary["gradient_check_max_rel_error"] = None if gc is None else gc["max_rel_error"]
-    g = rep["grid"]
-    summary["grid"] = {k: g[k] for k in ("best_x", "best_objective", "centre_objective",
-                                         "centre_feasible", "confirmed")}
-    summary["grid"]["members"] = int(len(g["objective"]))
+    summary.update(_checks_summary(rep))
     if args.out:
         files = []
         for name in names:  # the law as `tether-jax deploy --params` reads it
