@@ -57,3 +57,52 @@ def test_tow_config_validation():
     cfg = parse_config({"sweep": {"model": "tow"}, "grid": {"m3": [-5.0, 10.0]}})
     with pytest.raises(ValueError, match="`m3`"):
         run_config(cfg, progress=False)
+
+
+PROFILE = {"t": [0.0, 100.0], "F": [2.0, 0.5]}
+
+
+def test_tow_sweep_thrust_profile():
+    """Each member flies ``thrust_scale * profile(t / thrust_time_scale)``: its summaries
+    are those of a direct ``simulate`` with that profile (and differ between members)."""
+    import jax.numpy as jnp
+
+    from tether_jax.tow import TowParams, simulate
+    from tether_jax.tow.thrust import ThrustProfile
+
+    cfg = parse_config({
+        "sweep": {"model": "tow"},
+        "model": {"t_end": 200.0, "n_out": 21, "thrust_profile": PROFILE},
+        "grid": {"thrust_scale": [0.5, 1.0], "thrust_time_scale": [1.0, 3.0]},
+    })
+    ds = run_config(cfg, progress=False).dataset
+    assert bool(ds["success"].all())
+    for i in range(ds.sizes["member"]):
+        s, ts = float(ds["thrust_scale"][i]), float(ds["thrust_time_scale"][i])
+        prof = ThrustProfile(jnp.asarray(PROFILE["t"]) * ts, jnp.asarray(PROFILE["F"]) * s)
+        ref = simulate(TowParams(), jnp.array([0.1, 0.3, 0.0]), t_end=200.0, n_out=21,
+                       thrust_profile=prof)
+        np.testing.assert_allclose(float(ds["min_tension"][i]), float(ref.min_tension),
+                                   rtol=1e-7)
+        np.testing.assert_allclose(float(ds["max_abs_theta"][i]),
+                                   float(np.max(np.abs(ref.q[:, 0]))), rtol=1e-7)
+    assert len(np.unique(np.round(ds["min_tension"].values, 9))) == 4
+
+
+def test_tow_sweep_thrust_profile_validation():
+    base = {"sweep": {"model": "tow"}, "grid": {"l1": [30.0]}}
+    with pytest.raises(SweepConfigError, match=r"model\.thrust_profile: `t` must be strictly"):
+        parse_config({**base, "model": {"thrust_profile": {"t": [0.0, 0.0], "F": [1.0, 1.0]}}})
+    with pytest.raises(SweepConfigError, match=r"model\.thrust_profile must be a table"):
+        parse_config({**base, "model": {"thrust_profile": [1.0]}})
+    with pytest.raises(SweepConfigError, match=r"grid\.F: has no effect here"):
+        parse_config({"sweep": {"model": "tow"}, "model": {"thrust_profile": PROFILE},
+                      "grid": {"F": [1.0, 2.0]}})
+    with pytest.raises(SweepConfigError, match=r"fixed\.thrust_scale: has no effect"):
+        parse_config({**base, "fixed": {"thrust_scale": 2.0}})
+    with pytest.raises(SweepConfigError, match="nonlinear variant"):
+        parse_config({**base, "model": {"variant": "linear", "thrust_profile": PROFILE}})
+    cfg = parse_config({"sweep": {"model": "tow"}, "model": {"thrust_profile": PROFILE},
+                        "grid": {"thrust_scale": [-1.0, 1.0]}})
+    with pytest.raises(ValueError, match="`thrust_scale`"):
+        run_config(cfg, progress=False)

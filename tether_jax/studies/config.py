@@ -260,6 +260,16 @@ def parse_config(data: Mapping[str, Any], *, source: str = "config") -> SweepCon
             dispersions[k] = {
                 kk: (vv if isinstance(vv, str) else float(vv)) for kk, vv in v.items()
             }
+    unused = {}
+    if model.unused_parameters is not None:
+        try:
+            unused = model.unused_parameters(options)
+        except ValueError as e:
+            raise _err(str(e)) from None
+    for table, names in (("fixed", fixed), ("grid", grid_axes), ("dispersions", dispersions)):
+        for k in names or ():
+            if k in unused:
+                raise _err(f"{table}.{k}: has no effect here ({unused[k]})")
     for k in fixed:
         for table, varied in (("grid", grid_axes), ("dispersions", dispersions)):
             if varied and k in varied:

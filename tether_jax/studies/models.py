@@ -38,6 +38,9 @@ class Option:
         lo_open: whether ``lo`` itself is excluded.
         hi: largest allowed value (numbers), or ``None``.
         doc: one-line meaning with its unit.
+        parse: for a table-valued option (``kind`` ``dict``): ``(value, where) -> value``,
+            validating the TOML table and returning its plain-JSON form, or raising
+            ``ValueError`` naming ``where``.
     """
 
     default: Any
@@ -47,9 +50,14 @@ class Option:
     lo: float | None = None
     lo_open: bool = False
     hi: float | None = None
+    parse: Callable[[Any, str], Any] | None = None
 
     def check(self, value: Any, where: str) -> Any:
         """``value`` converted to ``kind``, or ``ValueError`` naming ``where``."""
+        if self.kind is dict:
+            if not isinstance(value, Mapping):
+                raise ValueError(f"{where} must be a table, got {value!r}")
+            return self.parse(value, where) if self.parse is not None else dict(value)
         if self.kind is bool:
             if not isinstance(value, bool):
                 raise ValueError(f"{where} must be true or false, got {value!r}")
@@ -92,6 +100,10 @@ class SweepModel:
         check: ``(params) -> None`` raising ``ValueError`` naming a parameter whose
             (concrete, 1-D) values are out of range; run before any solve.
         description: one line for the docs and ``--help``.
+        unused_parameters: ``(options) -> {name: reason}``: the parameters that the given
+            option values leave without effect (a config fixing, gridding or dispersing one
+            is rejected with the reason); it may also raise ``ValueError`` for option
+            values that do not go together. ``None``: every parameter always acts.
     """
 
     name: str
@@ -100,6 +112,7 @@ class SweepModel:
     summarise: Callable[[Mapping[str, Any], Mapping[str, Any]], Mapping[str, Any]]
     check: Callable[[Mapping[str, Any]], None]
     description: str
+    unused_parameters: Callable[[Mapping[str, Any]], Mapping[str, str]] | None = None
 
 
 _REGISTRY: dict[str, Callable[[], SweepModel]] = {}

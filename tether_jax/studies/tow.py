@@ -32,6 +32,11 @@ INITIAL = {
 }
 """Initial attitude [rad] and rates [rad/s]: the paper's case (0.1, 0.3, 0) rad."""
 
+THRUST = {"thrust_scale": 1.0, "thrust_time_scale": 1.0}
+"""With ``model.thrust_profile`` only: the member's thrust is
+``thrust_scale * profile(t / thrust_time_scale)`` [N] (a thrust-level error and a stretched
+or compressed burn, both > 0), replacing the constant ``F``."""
+
 SPATIAL_INITIAL = {"beta0": 0.0, "beta_rate0": 0.0, "chi0": 0.0}
 """``variant = "spatial"`` only: tether out of the plane [rad] and its rate [rad/s], fuel
 out of the debris' plane [rad] (:func:`tether_jax.tow.simulate_spatial`)."""
@@ -67,6 +72,32 @@ def tow_summaries(result, params) -> dict[str, Any]:
     }
 
 
+def _thrust_profile(p: Mapping[str, Any], o: Mapping[str, Any]):
+    """The member's :class:`~tether_jax.tow.ThrustProfile`, or ``None`` (constant ``F``)."""
+    from ..tow.thrust import ThrustProfile
+
+    if o["thrust_profile"] is None:
+        return None
+    prof = o["thrust_profile"]
+    return ThrustProfile(jnp.asarray(prof["t"]) * p["thrust_time_scale"],
+                         jnp.asarray(prof["F"]) * p["thrust_scale"])
+
+
+def _parse_profile(value: Mapping[str, Any], where: str) -> dict[str, list[float]]:
+    from ..tow.thrust import ThrustProfile
+
+    return ThrustProfile.from_json(dict(value), name=where).as_dict()
+
+
+def _unused(o: Mapping[str, Any]) -> dict[str, str]:
+    if o["thrust_profile"] is None:
+        return dict.fromkeys(THRUST, "it scales model.thrust_profile, which is not set")
+    if o["variant"] == "linear":
+        raise ValueError("model.thrust_profile needs a nonlinear variant (paper, exact, orbit, "
+                         "spatial), got variant = 'linear'")
+    return {"F": "model.thrust_profile gives the thrust"}
+
+
 def _summarise_spatial(params, p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
     """``variant = "spatial"``: the planar summaries plus ``max_tension`` [N] and
     ``collision``, extrema located on the solution (:class:`tether_jax.tow.SpatialTowResult`)."""
@@ -78,7 +109,7 @@ def _summarise_spatial(params, p: Mapping[str, Any], o: Mapping[str, Any]) -> di
         params, f("theta0", "alpha0", "phi0", "beta0", "chi0"),
         f("theta_rate0", "alpha_rate0", "phi_rate0", "beta_rate0"), line=line,
         tether=o["tether"], t_end=o["t_end"], n_out=o["n_out"], rtol=o["rtol"],
-        atol=o["atol"], max_steps=o["max_steps"],
+        atol=o["atol"], max_steps=o["max_steps"], thrust_profile=_thrust_profile(p, o),
     )
     peak = jnp.max(jnp.abs(res.angles), axis=0)
     return {
@@ -121,6 +152,7 @@ def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
         max_steps=o["max_steps"],
         throw=False,
         batched=True,  # the sweep vmaps this function: the state layout XLA vectorises
+        thrust_profile=_thrust_profile(p, o),
     )
     out = tow_summaries(res, params)
     if o["critical_length"]:
@@ -139,6 +171,9 @@ def _check(p: Mapping[str, Any]) -> None:
     for k, v in p.items():
         if k in LINE_BOUNDS:
             TetherLine(**{k: np.asarray(v)})  # ValueError naming the parameter
+        elif k in THRUST:
+            if not np.all(np.asarray(v) > 0) or not np.all(np.isfinite(np.asarray(v))):
+                raise ValueError(f"`{k}` must be finite and > 0.")
         elif k in INITIAL or k in SPATIAL_INITIAL:
             if not np.all(np.isfinite(np.asarray(v))):
                 raise ValueError(f"`{k}` must be finite.")
@@ -155,7 +190,7 @@ def tow_model() -> SweepModel:
 
     defaults, line = TowParams(), TetherLine()
     parameters = {k: float(getattr(defaults, k)) for k in PARAM_NAMES} | INITIAL
-    parameters |= {k: float(getattr(line, k)) for k in LINE_BOUNDS} | SPATIAL_INITIAL
+    parameters |= {k: float(getattr(line, k)) for k in LINE_BOUNDS} | SPATIAL_INITIAL | THRUST
     return SweepModel(
         name="tow",
         parameters=parameters,
@@ -177,9 +212,15 @@ def tow_model() -> SweepModel:
             "solver": Option("dopri8", str, "diffrax solver", choices=tuple(sorted(SOLVERS))),
             "max_steps": Option(100_000, int, "step budget; exceeding it fails the member", lo=1),
             "critical_length": Option(False, bool, "also compute l1* and l1 > l1*"),
+            "thrust_profile": Option(
+                None, dict, "thrust F(t): a table {t = [s...], F = [N...]} (piecewise linear, "
+                "the last value held) replacing F, scaled by thrust_scale and "
+                "thrust_time_scale", parse=_parse_profile,
+            ),
         },
         summarise=_summarise,
         check=_check,
+        unused_parameters=_unused,
         description="slosh tow (peak swings, min tension, slack, min tug-debris distance)",
     )
 
