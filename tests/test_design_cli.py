@@ -16,6 +16,10 @@ from tether_jax.cli import main
     (["optimise", "deploy", "--verify-n-max", "2"], "--verify-n-max must be 0"),
     (["optimise", "tow", "--min-tension", "-1"], "--min-tension must be in"),
     (["optimise", "tow", "--scenario", "2"], "--scenario applies to `optimise deploy` only"),
+    (["optimise", "deploy", "--tension-margin", "0.1"],
+     "--tension-margin applies to `optimise deploy --model chain` only"),
+    (["optimise", "deploy", "--model", "chain", "--tension-margin", "-0.1"],
+     "--tension-margin must be"),
 ])
 def test_bad_arguments_exit_2_with_one_line(argv, message, capsys):
     with pytest.raises(SystemExit) as e:

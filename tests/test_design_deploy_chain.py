@@ -81,6 +81,7 @@ def test_chain_report_is_reproduced_by_the_deploy_cli(problem, tmp_path):
         got = chain_metrics(json.loads(buf.getvalue()))
         for k in ("libration_rms", "bending_rms", "d_max", "T_min", "t4"):
             assert got[k] == pytest.approx(e[k], rel=1e-9), (name, k)
+        assert e["meets_min_tension"] == (got["T_min"] >= rep["problem"]["min_tension_N"])
         # the re-simulation (sharp law and inflation) is near the design model's run
         dm = e["design_model"]
         assert e["libration_rms"] == pytest.approx(dm["phi_rms_post"], rel=0.05), name

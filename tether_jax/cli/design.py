@@ -84,6 +84,10 @@ def register(subparsers) -> None:
     p.add_argument("--bending-weight", type=finite_float("--bending-weight", 0.0),
                    default=None, help="deploy --model chain: weight of the bending angle "
                                       "(4 d / l4)^2 next to phi^2 in the objective (default 1)")
+    p.add_argument("--tension-margin", type=finite_float("--tension-margin", 0.0),
+                   default=None, help="deploy --model chain: the design holds the tension to "
+                                      "--min-tension x (1 + margin), so that the paper's sharp "
+                                      "law, re-simulated, meets --min-tension (default 0.05)")
     p.add_argument("--two-body-steps", type=int, default=None,
                    help="deploy --model chain: steps of the two-body design that starts the "
                         "chain design (default: --steps)")
@@ -112,6 +116,7 @@ def _validate(args) -> None:
     chain = args.model == "chain"
     for flag, v in (("--model", args.model), ("--n-max", args.n_max),
                     ("--bending-weight", args.bending_weight),
+                    ("--tension-margin", args.tension_margin),
                     ("--two-body-steps", args.two_body_steps)):
         if v is not None and args.target != "deploy":
             raise CliError(f"{flag} applies to `optimise deploy` only")
@@ -272,12 +277,14 @@ def _run_chain(args, steps, callback, close_progress) -> int:
     T_min = 0.02 if args.min_tension is None else args.min_tension
     scenario = args.scenario or "1"
     n_max = 10 if args.n_max is None else args.n_max
-    problem = design.chain_problem(scenario=scenario, n_max=n_max, min_tension=T_min,
+    margin = 0.05 if args.tension_margin is None else args.tension_margin
+    problem = design.chain_problem(scenario=scenario, n_max=n_max,
+                                   min_tension=T_min * (1.0 + margin),
                                    window=args.window,
                                    bending_weight=1.0 if args.bending_weight is None
                                    else args.bending_weight)
     rep = design.chain_deploy_report(
-        scenario=scenario, problem=problem, steps=steps,
+        scenario=scenario, problem=problem, steps=steps, min_tension=T_min,
         two_body_steps=args.two_body_steps or steps,
         learning_rate=args.learning_rate or 0.05, check=not args.no_check,
         grid_points=args.grid_points, grid_half_width=args.grid_half_width,
@@ -285,7 +292,7 @@ def _run_chain(args, steps, callback, close_progress) -> int:
     close_progress()
     names = ("baseline", "two_body_optimum", "optimum")
     summary = {k: rep[k] for k in ("names", "improvement", "improvement_over_two_body",
-                                   "feasible", "problem", *names)}
+                                   "feasible", "sharp_feasible", "problem", *names)}
     summary.update(_checks_summary(rep))
     if args.out:
         files = []
@@ -306,10 +313,11 @@ def _run_chain(args, steps, callback, close_progress) -> int:
             e = rep[name]
             print(f"{name}: objective {e['objective']:.5g}, libration RMS "
                   f"{e['libration_rms']:.4g} rad, bending RMS {e['bending_rms']:.4g} rad, "
-                  f"max d {e['d_max']:.4g} m, T_min {e['T_min']:.5g} N")
+                  f"max d {e['d_max']:.4g} m, T_min {e['T_min']:.5g} N"
+                  f"{'' if e['meets_min_tension'] else f' (below --min-tension {T_min:g} N)'}")
         print(f"optimise deploy --model chain (N_max = {n_max}): x{rep['improvement']:.3g} "
               f"over the paper, x{rep['improvement_over_two_body']:.3g} over the two-body "
               f"optimum; grid ({summary['grid']['members']} points) confirmed = "
               f"{summary['grid']['confirmed']}")
-    ok = rep["feasible"] and rep["optimum"]["success"]
+    ok = rep["feasible"] and rep["sharp_feasible"] and rep["optimum"]["success"]
     return 0 if ok else 1

@@ -220,6 +220,7 @@ def chain_deploy_report(
     x0=None,
     problem: DeployDesignProblem | None = None,
     min_tension: float = 0.02,
+    tension_margin: float = 0.05,
     window: float = 5400.0,
     bending_weight: float = 1.0,
     learning_rate: float = 0.05,
@@ -246,9 +247,19 @@ def chain_deploy_report(
     ``tether-jax deploy`` arguments that reproduce it (``deploy_args``, the params file
     named ``PARAMS.json``). ``grid_points = 0`` skips the grid search.
 
+    The design model smooths the law's jumps and the inflation, and its tension minimum
+    sits a little above the sharp law's (2.5 % at N = 10, see docs/design.md): the design
+    is held to a floor ``min_tension (1 + tension_margin)`` and each re-simulated design
+    is checked against ``min_tension`` itself (``meets_min_tension``; ``sharp_feasible``
+    for the optimum).
+
     Args:
+        min_tension: the threshold ``T_min`` [N] of the sharp-law re-simulations.
+        tension_margin: relative margin of the design floor over ``min_tension`` (>= 0);
+            used when ``problem`` is ``None``.
         problem: the chain problem (default :func:`chain_problem` with ``scenario``,
-            ``n_max``, ``min_tension``, ``window``, ``bending_weight``).
+            ``n_max``, floor ``min_tension (1 + tension_margin)``, ``window``,
+            ``bending_weight``).
         resim_dt: output spacing of the re-simulation [s] (default ``window / 100``).
 
     Returns:
@@ -258,8 +269,11 @@ def chain_deploy_report(
         raise ValueError(f"`scenario` must be one of {SCENARIOS}, got {scenario!r}.")
     box = default_deploy_box() if scenario == "1" else default_tension_box()
     base = paper_deploy_design() if scenario == "1" else paper_tension_design()
+    if not tension_margin >= 0:
+        raise ValueError(f"`tension_margin` must be >= 0, got {tension_margin}.")
     if problem is None:
-        problem = chain_problem(scenario=scenario, n_max=n_max, min_tension=min_tension,
+        problem = chain_problem(scenario=scenario, n_max=n_max,
+                                min_tension=min_tension * (1.0 + tension_margin),
                                 window=window, bending_weight=bending_weight)
     if problem.n_max < 3 or problem.scenario != scenario:
         raise ValueError(f"`problem` must be a scenario-{scenario} chain problem "
@@ -304,7 +318,8 @@ def chain_deploy_report(
                 "--params", "PARAMS.json", "--json"]
         return {"x": x, "params": params, "objective": float(ev.objective),
                 "constraints": np.asarray(ev.constraints), "success": bool(ev.success),
-                "design_model": summary, **resim, "deploy_args": args}
+                "design_model": summary, **resim,
+                "meets_min_tension": bool(resim["T_min"] >= min_tension), "deploy_args": args}
 
     base_e, tb_e, opt_e = (entry(k) for k in designs)
     return {
@@ -314,13 +329,15 @@ def chain_deploy_report(
         "start": {"x": x0}, "optimum": opt_e | {"step": res.best_step},
         "improvement": base_e["objective"] / opt_e["objective"],
         "improvement_over_two_body": tb_e["objective"] / opt_e["objective"],
-        "feasible": res.feasible, "gradient_check": gc, "history": res.history, "grid": grid,
+        "feasible": res.feasible, "sharp_feasible": opt_e["meets_min_tension"],
+        "gradient_check": gc, "history": res.history, "grid": grid,
         "problem": {
             "model": "chain", "scenario": scenario, "n_max": n_max,
             "objective": "time-mean over [t4, t4 + window] of phi^2 + bending_weight "
                          "(4 d / l4)^2 [rad^2] on the N-mass chain with bead insertion",
             "bending_weight": float(problem.bending_weight),
-            "window_s": float(problem.window), "min_tension_N": float(problem.min_tension),
+            "window_s": float(problem.window), "min_tension_N": float(min_tension),
+            "design_floor_N": float(problem.min_tension),
             "environment": "J2 gravity, exponential atmosphere 7.248e-11 kg/m^3 at 250 km, "
                            "H = 45.546 km",
             "inflation_width_m": problem.inflation_width,
