@@ -5,6 +5,7 @@ import io
 import json
 import math
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import pytest
 from tether_jax.cli import main as cli_main
 from tether_jax.design import manoeuvre as mn
 from tether_jax.design import shapers as sh
+from tether_jax.design._optim import Evaluation
 from tether_jax.tow.thrust import ThrustProfile
 
 
@@ -55,23 +57,74 @@ def test_free_profile_delivers_delta_v():
     assert float(mn.pad_profile(p)(p.t[-1] + 0.5)) == 0.0
 
 
-def test_burn_objective_ignores_trend_sees_ringing():
+def test_burn_objective_ignores_trend_sees_ringing_and_closing():
     t = np.linspace(0.0, 100.0, 101)
     z = np.zeros_like(t)
-    trend = 100.0 + 0.01 * t + 1e-4 * t**2
-    kw = dict(coast_start=40.0, stretch_scale=0.01)
-    assert float(mn.burn_objective(t, trend, z, z, z, z, **kw)) < 1e-12
-    ring = trend + 0.01 * np.sin(0.7 * t)
+    kw = dict(coast_start=40.0, stretch_scale=0.01, speed_scale=0.5)
+    flat = 100.0 + 1e-4 * (t - 40.0) ** 2  # at rest at coast_start, then a slow drift
+    assert float(mn.burn_objective(t, flat, z, z, z, z, **kw)) < 1e-12
+    ring = flat + 0.01 * np.sin(0.7 * t)
     assert float(mn.burn_objective(t, ring, z, z, z, z, **kw)) == pytest.approx(0.5, rel=0.05)
+    closing = 100.0 - 0.02 * t + 1e-4 * t**2  # dD/dt = -0.02 + 2e-4 t: -0.012 m/s at 40 s
+    v = float(mn.closing_speed(t, closing, coast_start=40.0))
+    assert v == pytest.approx(0.012, rel=1e-9)
+    J = float(mn.burn_objective(t, closing, z, z, z, z, **kw))
+    assert J == pytest.approx(0.5 * (0.012 / 0.5) ** 2, rel=1e-9)
+    opening = 100.0 + 0.012 * t
+    assert float(mn.burn_objective(t, opening, z, z, z, z, **kw)) == pytest.approx(J, rel=1e-9)
+
+
+def test_speed_scale_is_the_tug_spring_frequency():
+    sc = mn.BurnScenario(F_max=10.0)
+    p, EA = sc.params, float(sc.line.EA)
+    M, m1 = float(p.total_mass), float(p.m1)
+    omega = math.sqrt(EA / float(p.l1) / (m1 * (M - m1) / M))
+    assert float(sc.speed_scale) == pytest.approx(float(sc.stretch_scale) * omega, rel=1e-12)
+
+
+def test_start_candidates_inside_box_and_exact_delta_v():
+    sc = mn.BurnScenario(delta_v=0.05, F_max=10.0)
+    box = mn.free_box(4)
+    lo, hi = np.asarray(box.lower), np.asarray(box.upper)
+    c = mn.start_candidates(sc, 4, period=8.64)
+    assert set(c) == {"trapezoid", "period_ramps", "slow_ramp_down", "full_thrust"}
+    for x in c.values():
+        assert np.all(x > lo) and np.all(x < hi)
+        p = mn.free_profile(sc, jnp.asarray(x), 4)
+        assert math.isclose(float(p.impulse(1e5)), float(sc.impulse), rel_tol=1e-12)
+    p = mn.free_profile(sc, jnp.asarray(c["period_ramps"]), 4)
+    assert float(p.t[1]) == pytest.approx(8.64, rel=1e-9)  # ramp up over one period
+    assert float(p.t[4] - p.t[3]) == pytest.approx(8.64, rel=1e-9)
+
+
+class _Quadratic(eqx.Module):
+    """min (x0 - 2)^2 + 10 (x1 - x0^2)^2 s.t. x0 <= 1.5 (constrained optimum (1.5, 2.25))."""
+
+    def __call__(self, x):
+        J = (x[0] - 2.0) ** 2 + 10.0 * (x[1] - x[0] ** 2) ** 2
+        return Evaluation(J, jnp.stack([x[0] - 1.5]), jnp.asarray(True))
+
+
+def test_polish_converges_on_an_analytic_problem():
+    """From a zero multiplier: the rounds of the method of multipliers find the active
+    constraint's multiplier (2 (2 - 1.5) = 1) and the constrained optimum."""
+    from tether_jax.design._optim import Box
+    box = Box(("a", "b"), [0.0, 0.0], [3.0, 5.0], (False, False))
+    out = mn.polish(_Quadratic(), box, jnp.array([0.8, 1.0]), np.zeros(1), scale=1.0,
+                    penalty=20.0, iterations=15, rounds=4)
+    assert out["feasible"]
+    np.testing.assert_allclose(out["x_best"], [1.5, 2.25], atol=3e-3)
+    assert out["objective_best"] == pytest.approx(0.25, abs=2e-3)
+    assert out["multipliers"][0] == pytest.approx(1.0, abs=0.05)
 
 
 @pytest.fixture(scope="module")
 def report():
     """A small burn: F_max = 100 N (swing modes 10x faster, short shapers), 2 knots,
-    3 optimiser steps, the gradient check."""
+    3 optimiser steps and 2 polish iterations, the gradient check."""
     sc, cl = mn.burn_setup(0.05, F_max=100.0, coast_horizon=20.0, min_tension=0.5,
                            min_distance=20.0)
-    rep = mn.burn_report(sc, cl, knots=2, steps=3, check=True, grid=False)
+    rep = mn.burn_report(sc, cl, knots=2, steps=3, polish_iterations=2, check=True, grid=False)
     return sc, rep
 
 
@@ -114,7 +167,8 @@ def _check_series(sc, entry, out):
     J = float(mn.burn_objective(t, np.asarray(out["tug_debris_distance"]),
                                 *(np.asarray(out[k]) for k in ("theta", "alpha", "phi", "beta")),
                                 coast_start=float(sc.coast_start),
-                                stretch_scale=float(sc.stretch_scale)))
+                                stretch_scale=float(sc.stretch_scale),
+                                speed_scale=float(sc.speed_scale)))
     assert tmin == pytest.approx(entry["min_tension"], rel=1e-2, abs=1e-6)
     assert out["min_tug_debris_distance"] == pytest.approx(entry["min_tug_debris_distance"], rel=1e-2)
     assert J == pytest.approx(entry["objective"], rel=1e-2)

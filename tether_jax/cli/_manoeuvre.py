@@ -2,8 +2,8 @@
 
 The spatial elastic tow delivers ``--delta-v`` within ``--max-thrust`` and coasts; the
 step, Posicast, ZV, ZVD, multi-mode ZVD and bang-off-bang burns (from the model's own
-frequencies) and a gradient-designed free profile (``--robust K``: also over K fuel
-masses and fills) are each re-simulated and reported with the ``tow simulate``
+frequencies) and a gradient-designed free profile (``--steps`` Adam steps, default 150,
+then a BFGS polish; ``--robust K``: also over K fuel masses and fills) are each re-simulated and reported with the ``tow simulate``
 arguments that reproduce them (:mod:`tether_jax.design.manoeuvre`).
 """
 
@@ -63,7 +63,7 @@ def run(args) -> int:
     knots = 4 if args.knots is None else args.knots
     if knots < 2 or knots > 30:
         raise CliError(f"--knots must be in [2, 30], got {knots}")
-    steps = 40 if args.steps is None else args.steps
+    steps = 150 if args.steps is None else args.steps
     check_size("--steps", steps, 1, lambda k: 4096 * k)
     check_size("--robust", max(args.robust, 1), 1, lambda m: 2**24 * m)
 
@@ -92,8 +92,8 @@ def run(args) -> int:
     else:
         rows = rep.get("shapers", []) + [rep["optimum"]] + ([rep["robust"]] if "robust" in rep else [])
         for e in rows:
-            print(f"{e['name']:>14}: objective {e['objective']:.4g}, min tension "
-                  f"{e['min_tension']:.4g} N, min distance {e['min_tug_debris_distance']:.5g} m, "
-                  f"burn {e['burn_time']:.1f} s")
+            print(f"{e['name']:>14}: objective {e['objective']:.4g}, closing speed "
+                  f"{e['closing_speed']:.4g} m/s, min tension {e['min_tension']:.4g} N, "
+                  f"min distance {e['min_tug_debris_distance']:.5g} m, burn {e['burn_time']:.1f} s")
     ok = rep["optimum"]["success"] and rep["optimum"]["feasible"]
     return 0 if ok else 1

@@ -12,15 +12,20 @@ coasts (``F = 0``) to ``t_end``. Everything below is a function of the series th
 ``min_tug_debris_distance``) and of the profile ``F(t)``:
 
 - **objective** (:func:`burn_objective`): on the coast window ``W`` = the save times
-  ``t >= coast_start``, ``J = var_W(D) / s^2 + (var_W(theta) + var_W(alpha) +
-  var_W(phi) + var_W(beta)) / a^2`` with ``var_W(x)`` the mean square residual of the
-  least-squares quadratic in time fitted to ``x`` on ``W`` (the ringing left after the
-  slow coast drift, which the orbit's along-track tidal compression and any slack
-  closing speed give and the distance constraint bounds), ``D``
-  the tug-debris distance [m], ``s = F_max l1 / EA`` (the static stretch of full thrust)
-  and ``a = 0.01`` rad. ``J = 0`` is a tow that coasts rigidly with the tether just taut;
-  a ringing tether, a slack drift (the tug closing on the debris) or a residual swing
-  raise it;
+  ``t >= coast_start``, ``J = var_W(D) / s^2 + v_c^2 / (2 v_s^2) + (var_W(theta) +
+  var_W(alpha) + var_W(phi) + var_W(beta)) / a^2`` with ``var_W(x)`` the mean square
+  residual of the least-squares quadratic in time fitted to ``x`` on ``W`` (the ringing
+  left after the slow coast drift), ``D`` the tug-debris distance [m], ``v_c`` the
+  **closing speed** (:func:`closing_speed`): minus the slope ``dD/dt`` [m/s] of that
+  fitted quadratic of ``D`` at ``coast_start`` (the tug approaching the debris on a slack
+  tether: the drift the detrend would otherwise hide), ``s = F_max l1 / EA`` (the static
+  stretch of full thrust), ``v_s = s omega_t`` with ``omega_t = sqrt(EA M / (l1 m1 (M -
+  m1)))`` (the tug against the rest on the tether spring) and ``a = 0.01`` rad. The
+  weights are energies: a ringing of ``D`` with mean square ``var`` holds the spring
+  energy ``k var`` (``k = EA / l1``) and the closing speed the kinetic energy ``mu v_c^2 /
+  2`` (``mu = m1 (M - m1) / M``), both over ``k s^2``. ``J = 0`` is a tow that coasts
+  rigidly with the tether just taut; a ringing tether, a closing (or opening) tug or a
+  residual swing raise it;
 - **min_tension**: the smallest tension at the save times where the tug is thrusting,
   ``F(t) >= 2 T_min`` (so a profile's own ramp to zero, where the tension must follow the
   thrust down, is not counted; the steady tension of a thrust ``F`` is ``F (M - m1) /
@@ -35,6 +40,9 @@ durations ``tau u_k / sum u``, ``u_k`` in ``[0.2, 5]``; the last knot at ``F = 0
 duration ``tau`` is fixed by the impulse, so the velocity change holds exactly; nominal or
 robust (objective averaged over a Monte-Carlo of fuel mass ``m3`` and fill -- the fuel
 pendulum's length ``l3`` -- with ``vmap`` inside the loss, constraints on every member).
+:func:`design_burn` starts from the best feasible of :func:`start_candidates` (among them
+ramps one longitudinal period long), runs Adam with a decaying step, then a BFGS
+:func:`polish`; :func:`star_grid` checks the result.
 """
 
 import math
@@ -62,36 +70,59 @@ MAX_SEGMENTS = 64
 simulate`` runs it (a ringing slack tether switches twice a period)."""
 
 OBJECTIVE_DEFINITION = (
-    "J = var_W(D)/s^2 + (var_W(theta) + var_W(alpha) + var_W(phi) + var_W(beta))/a^2 over the "
-    "coast window W = the save times t >= coast_start (1 - 1e-12) of `tow simulate --json` "
-    "(var_W(x) = mean over W of the squared residual of the least-squares fit of "
-    "c0 + c1 u + c2 u^2, u = (t - coast_start)/(t_end - coast_start), to x on W: the "
-    "oscillation left after the slow drift; D = tug_debris_distance [m]; "
-    "s = F_max l1 / EA [m], the static stretch of full thrust; a = 0.01 rad). "
+    "J = var_W(D)/s^2 + v_c^2/(2 v_s^2) + (var_W(theta) + var_W(alpha) + var_W(phi) + "
+    "var_W(beta))/a^2 over the coast window W = the save times t >= coast_start (1 - 1e-12) "
+    "of `tow simulate --json` (fit of c0 + c1 u + c2 u^2, u = (t - coast_start)/(t_end - "
+    "coast_start), to x on W by least squares; var_W(x) = mean over W of its squared "
+    "residual: the oscillation left after the slow drift; D = tug_debris_distance [m]; "
+    "v_c = -c1(D)/(t_end - coast_start) [m/s], the closing speed at coast_start; "
+    "s = F_max l1 / EA [m], the static stretch of full thrust; v_s = s omega_t [m/s], "
+    "omega_t = sqrt(EA M/(l1 m1 (M - m1))), M = m1 + m2 + m3; a = 0.01 rad). "
     "min_tension = min of `tension` at the save times with F(t) >= 2 T_min (thrusting); "
     "min_tug_debris_distance = the run's located `min_tug_debris_distance`."
 )
 
 
-def burn_objective(t, distance, theta, alpha, phi, beta, *, coast_start, stretch_scale,
-                   angle_scale=ANGLE_SCALE):
-    """The objective ``J`` of the module docstring from save-grid series (NumPy or JAX)."""
+def _window_fit(t, coast_start):
+    """The weighted least-squares quadratic of the coast window: ``fit(x) -> (c, r)``
+    (coefficients in ``u = (t - coast_start) / (t_end - coast_start)``, residuals), the
+    window weights and their count."""
     t = jnp.asarray(t, float)
     w = (t >= coast_start * (1.0 - 1e-12)).astype(float)
-    n = jnp.sum(w)
-    t1 = t[-1]
-    tau = (t - coast_start) / (t1 - coast_start)
-    V = jnp.stack([jnp.ones_like(tau), tau, tau * tau], axis=-1)
+    u = (t - coast_start) / (t[-1] - coast_start)
+    V = jnp.stack([jnp.ones_like(u), u, u * u], axis=-1)
     VtWV = V.T @ (w[:, None] * V)
 
-    def var(x):  # mean square residual of the weighted least-squares quadratic trend
+    def fit(x):
         x = jnp.asarray(x, float)
         c = jnp.linalg.solve(VtWV, V.T @ (w * x))
-        r = x - V @ c
+        return c, x - V @ c
+
+    return fit, w, jnp.sum(w)
+
+
+def closing_speed(t, distance, *, coast_start):
+    """``v_c`` [m/s]: minus the slope at ``coast_start`` of the least-squares quadratic
+    of the tug-debris distance on the coast window (> 0: the tug closing on the debris)."""
+    fit, _, _ = _window_fit(t, coast_start)
+    c, _ = fit(distance)
+    return -c[1] / (jnp.asarray(t, float)[-1] - coast_start)
+
+
+def burn_objective(t, distance, theta, alpha, phi, beta, *, coast_start, stretch_scale,
+                   speed_scale, angle_scale=ANGLE_SCALE):
+    """The objective ``J`` of the module docstring from save-grid series (NumPy or JAX):
+    ``stretch_scale`` ``s`` [m], ``speed_scale`` ``v_s`` [m/s], ``angle_scale`` ``a``
+    [rad] (:attr:`BurnScenario.stretch_scale`, :attr:`BurnScenario.speed_scale`)."""
+    fit, w, n = _window_fit(t, coast_start)
+
+    def var(x):  # mean square residual of the weighted least-squares quadratic trend
+        _, r = fit(x)
         return jnp.sum(w * r * r) / n
 
-    return var(distance) / stretch_scale**2 + (
-        var(theta) + var(alpha) + var(phi) + var(beta)) / angle_scale**2
+    v_c = closing_speed(t, distance, coast_start=coast_start)
+    return (var(distance) / stretch_scale**2 + 0.5 * (v_c / speed_scale) ** 2
+            + (var(theta) + var(alpha) + var(phi) + var(beta)) / angle_scale**2)
 
 
 def pad_profile(profile: ThrustProfile, knots: int = MAX_KNOTS) -> ThrustProfile:
@@ -166,6 +197,14 @@ class BurnScenario(eqx.Module):
         """``s = F_max l1 / EA`` [m]."""
         return self.F_max * self.params.l1 / self.line.EA
 
+    @property
+    def speed_scale(self):
+        """``v_s = s omega_t`` [m/s], ``omega_t = sqrt(EA M / (l1 m1 (M - m1)))`` [rad/s]
+        (nominal masses)."""
+        p = self.params
+        M = p.total_mass
+        return self.stretch_scale * jnp.sqrt(self.line.EA * M / (p.l1 * p.m1 * (M - p.m1)))
+
     def angles0(self):
         return jnp.stack([0.0 * self.alpha0, self.alpha0, 0.0 * self.alpha0, self.beta0,
                           0.0 * self.alpha0])
@@ -188,17 +227,20 @@ class BurnScenario(eqx.Module):
         return profile(ts) >= 2.0 * self.min_tension
 
     def metrics(self, profile: ThrustProfile, res) -> dict:
-        """Objective, min tension while thrusting, located min distance, the coast
-        window's soft minimum of the distance, of one run."""
+        """Objective, min tension while thrusting, closing speed, located min distance,
+        the coast window's soft minimum of the distance, of one run."""
         ts = res.ts
         a = res.angles
         J = burn_objective(ts, res.tug_debris_distance, a[:, 0], a[:, 1], a[:, 2], a[:, 3],
-                           coast_start=self.coast_start, stretch_scale=self.stretch_scale)
+                           coast_start=self.coast_start, stretch_scale=self.stretch_scale,
+                           speed_scale=self.speed_scale)
         on = self.thrusting(profile, ts)
         T_on = jnp.where(on, res.tension, jnp.inf)
         coast = ts >= self.coast_start * (1.0 - 1e-12)
         D_coast = jnp.where(coast, res.tug_debris_distance, jnp.inf)
         return {"objective": J, "min_tension": jnp.min(T_on),
+                "closing_speed": closing_speed(ts, res.tug_debris_distance,
+                                               coast_start=self.coast_start),
                 "min_tug_debris_distance": res.min_distance,
                 "soft_min_tension": soft_min(T_on, 0.02 * self.min_tension),
                 "soft_min_coast_distance": soft_min(D_coast, 0.01 * self.min_distance),
@@ -287,6 +329,132 @@ def free_start(knots: int) -> np.ndarray:
     return np.concatenate([s, np.ones(knots)])
 
 
+def start_candidates(scenario: BurnScenario, knots: int, period: float) -> dict:
+    """Start designs of the free profile, strictly inside :func:`free_box`:
+
+    - ``trapezoid``: :func:`free_start`;
+    - ``period_ramps``: ramp up over one longitudinal ``period`` [s], hold ``0.98
+      F_max``, ramp down over one period (a ramp one period long is the step convolved
+      with a box that cancels the mode: no residual ringing in linear theory, and unlike
+      ZV / Posicast no step down while thrusting);
+    - ``slow_ramp_down``: the same with the ramp down over three periods;
+    - ``full_thrust``: ``0.98 F_max`` throughout, the shortest ramp down (the shortest
+      burns).
+
+    Segment ratios outside ``[0.2, 5]`` are clipped (the burn then differs from the
+    intended ramps but keeps ``delta_v``).
+    """
+    hi, lo = 0.98, 0.02
+    out = {"trapezoid": free_start(knots)}
+    area = float(scenario.impulse) / float(scenario.F_max)  # [s] at full thrust
+
+    def ramps(up, down):  # hold from the impulse: area = lo-to-hi ramp + hold + ramp to 0
+        hold = (area - 0.5 * (lo + hi) * up - 0.5 * hi * down) / hi
+        hold = max(hold, 0.2 * (up + down))
+        inner = knots - 2
+        s = np.full(knots, hi)
+        s[0] = lo
+        if inner:
+            u = np.concatenate([[up], np.full(inner, hold / inner), [down]])
+        else:  # two knots: (F0, F1, 0) -- ramp up, ramp down
+            u = np.array([up, down])
+        u = np.clip(u / np.mean(u), 0.2 + 1e-3, 5.0 - 1e-3)
+        return np.concatenate([s, u])
+
+    out["period_ramps"] = ramps(period, period)
+    out["slow_ramp_down"] = ramps(period, 3 * period)
+    u = np.ones(knots)
+    u[-1] = 0.2 + 1e-3
+    out["full_thrust"] = np.concatenate([np.full(knots, hi), np.clip(u / np.mean(u), 0.2 + 1e-3,
+                                                                         5.0 - 1e-3)])
+    return out
+
+
+@eqx.filter_jit
+def _dx_dz(box: Box, z):
+    return jax.jacfwd(box.to_physical)(z)
+
+
+def polish(problem, box: Box, x0, multipliers, *, scale: float, penalty: float = 20.0,
+           iterations: int = 12, rounds: int = 3, first_step: float = 0.05) -> dict:
+    """The quasi-Newton phase of :func:`design_burn` after Adam: ``rounds`` of BFGS
+    (``iterations`` each, Armijo backtracking) on the augmented-Lagrangian merit of
+    :func:`tether_jax.design.optimise` (objective ``scale``, ``penalty`` ``mu``) in the
+    unconstrained variables of ``box``, starting from ``multipliers``; after each round
+    the multipliers are updated (``lam <- max(0, lam + mu g)``) and ``mu`` is raised 5x
+    when the largest violation did not fall to a quarter (the method of multipliers).
+    Every trial point is one call of the already compiled
+    :func:`~tether_jax.design.evaluate_with_jacobian` (value and Jacobian): the polish
+    adds no compilation.
+
+    Returns:
+        ``{"x_best", "objective_best", "feasible", "history": [{"x", "objective",
+        "constraints", "merit", "success"}, ...], "grad_norm", "multipliers"}``: the
+        lowest-objective feasible point among those evaluated (``x0`` included), else
+        ``x0``.
+    """
+    from ._optim import evaluate_with_jacobian
+
+    lam = np.asarray(multipliers, float)
+    mu = float(penalty)
+    hist = []
+
+    def merit(z):
+        x = box.to_physical(jnp.asarray(z))
+        ev, jac = evaluate_with_jacobian(problem, x)
+        g, jac = np.asarray(ev.constraints), np.asarray(jac)
+        J = float(ev.objective)
+        sh = np.maximum(0.0, lam / mu + g)
+        m = J / scale + 0.5 * mu * float(np.sum(sh**2 - (lam / mu) ** 2))
+        grad = (jac[0] / scale + (mu * sh) @ jac[1:]) @ np.asarray(_dx_dz(box, jnp.asarray(z)))
+        ok = bool(ev.success) and np.isfinite(m) and np.all(np.isfinite(grad))
+        hist.append({"x": np.asarray(x), "objective": J, "constraints": g, "merit": m,
+                     "success": bool(ev.success)})
+        return (m if ok else np.inf), np.where(np.isfinite(grad), grad, 0.0), g
+
+    def identity(gr):
+        return np.eye(gr.size) * first_step / max(np.linalg.norm(gr), 1e-300)
+
+    z = np.asarray(box.to_unconstrained(jnp.asarray(x0, float)))
+    viol_prev = np.inf
+    for _round in range(rounds):
+        m, gr, g = merit(z)
+        H, first = identity(gr), True
+        for _ in range(iterations):
+            d = -H @ gr
+            if gr @ d >= 0:  # not a descent direction: restart from the scaled gradient
+                H, first = identity(gr), True
+                d = -H @ gr
+            step, accepted = 1.0, False
+            for _ in range(6):
+                zt = z + step * d
+                mt, gt, g_t = merit(zt)
+                if mt <= m + 1e-4 * step * (gr @ d):
+                    accepted = True
+                    break
+                step *= 0.3
+            if not accepted:
+                break
+            sk, yk = zt - z, gt - gr
+            z, m, gr, g = zt, mt, gt, g_t
+            sy = sk @ yk
+            if sy > 1e-12 * np.linalg.norm(sk) * np.linalg.norm(yk):
+                if first:  # scale the identity before the first update (Shanno-Phua)
+                    H, first = np.eye(z.size) * sy / (yk @ yk), False
+                rho = 1.0 / sy
+                V = np.eye(z.size) - rho * np.outer(sk, yk)
+                H = V @ H @ V.T + rho * np.outer(sk, sk)
+        viol = float(np.max(np.maximum(g, 0.0)))
+        lam = np.maximum(0.0, lam + mu * g)
+        if viol > 0.25 * viol_prev:
+            mu = min(5.0 * mu, 1e5)
+        viol_prev = viol
+    feas = [h for h in hist if h["success"] and np.all(h["constraints"] <= 0)]
+    best = min(feas, key=lambda h: h["objective"]) if feas else hist[0]
+    return {"x_best": best["x"], "objective_best": best["objective"], "feasible": bool(feas),
+            "history": hist, "grad_norm": float(np.linalg.norm(gr)), "multipliers": lam}
+
+
 class BurnDesignProblem(eqx.Module):
     """Objective and constraints of the free burn profile (``x -> Evaluation``).
 
@@ -335,6 +503,60 @@ class BurnDesignProblem(eqx.Module):
         return Evaluation(J, g, ok)
 
 
+def design_burn(problem: "BurnDesignProblem", box: Box, starts: dict, *, steps: int = 150,
+                learning_rate: float = 0.05, decay: float = 0.1, polish_iterations: int = 10,
+                polish_rounds: int = 3, callback=None) -> dict:
+    """Optimise one burn problem: the best feasible of the ``starts`` (``{name: x}``;
+    else the least infeasible), Adam on the augmented Lagrangian
+    (:func:`tether_jax.design.optimise`) with the step decaying exponentially from
+    ``learning_rate`` to ``decay * learning_rate`` over ``steps``, then :func:`polish`
+    from Adam's best feasible iterate with the final multipliers.
+
+    Returns:
+        ``{"x", "objective", "feasible", "start", "start_objectives", "adam":
+        OptimisationResult, "polish": polish dict, "from_polish"}``.
+    """
+    import optax
+
+    from ._optim import evaluate_with_jacobian, optimise
+
+    scored = {}
+    for name, x in starts.items():
+        ev, _ = evaluate_with_jacobian(problem, jnp.asarray(x, float))
+        scored[name] = (float(ev.objective), float(jnp.max(ev.constraints)), bool(ev.success))
+    ok = {k: v for k, v in scored.items() if v[2] and v[1] <= 0 and math.isfinite(v[0])}
+    start = (min(ok, key=lambda k: ok[k][0]) if ok else
+             min(scored, key=lambda k: scored[k][1] if scored[k][2] else math.inf))
+    scale = abs(scored[start][0]) or 1.0
+    schedule = optax.exponential_decay(learning_rate, steps, decay)
+    res = optimise(problem, box, starts[start], steps=steps, learning_rate=schedule,
+                   objective_scale=scale, callback=callback)
+    lam = res.history["multipliers"][-1]
+    pol = (polish(problem, box, res.x_best, lam, scale=scale, iterations=polish_iterations,
+                  rounds=polish_rounds) if polish_iterations > 0 else None)
+    adam_J = float(res.history["objective"][res.best_step])
+    use_pol = pol is not None and pol["feasible"] and (not res.feasible or
+                                                      pol["objective_best"] < adam_J)
+    x = pol["x_best"] if use_pol else res.x_best
+    return {"x": np.asarray(x), "objective": pol["objective_best"] if use_pol else adam_J,
+            "feasible": bool(res.feasible or use_pol), "start": start,
+            "start_objectives": {k: v[0] for k, v in scored.items()}, "adam": res,
+            "polish": pol, "from_polish": bool(use_pol)}
+
+
+def _design_record(d: dict) -> dict:
+    res, pol = d["adam"], d["polish"]
+    out = {"start": d["start"], "start_objectives": d["start_objectives"],
+           "adam_steps": int(len(res.history["objective"])), "step": res.best_step,
+           "adam_best_objective": float(res.history["objective"][res.best_step]),
+           "history_objective": [float(v) for v in res.history["objective"]],
+           "feasible": d["feasible"]}
+    if pol is not None:
+        out["polish"] = {"evaluations": len(pol["history"]), "objective": pol["objective_best"],
+                         "used": d["from_polish"], "final_grad_norm": pol["grad_norm"]}
+    return out
+
+
 def star_grid(problem: BurnDesignProblem, box: Box, centre, half_width: float = 0.02) -> dict:
     """The design and its ``2 n`` neighbours ``x +- w (upper - lower) e_i`` (clipped),
     evaluated in one vmapped program: *confirmed* when no feasible neighbour has a lower
@@ -364,6 +586,7 @@ def _entry(scenario, name, profile, stats=None) -> dict:
     m = evaluate_profile(scenario, profile)
     e = {"name": name, "thrust_profile": profile.as_dict(), "objective": m["objective"],
          "min_tension": m["min_tension"], "min_tug_debris_distance": m["min_tug_debris_distance"],
+         "closing_speed": m["closing_speed"],
          "burn_time": float(profile.t[-1]), "success": m["success"]}
     if stats is not None:
         e["fresh_sample_mean"], e["fresh_sample_worst"] = stats["mean"], stats["worst"]
@@ -391,27 +614,29 @@ def burn_setup(delta_v: float, *, F_max: float = 10.0, coast_horizon: float = 10
     return sc, cl
 
 
-def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, steps: int = 40,
-                learning_rate: float = 0.05, robust: int = 0, seed: int = 0,
-                validation_members: int = 8, check: bool = True, grid: bool = True,
-                callback=None) -> dict:
+def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, steps: int = 150,
+                learning_rate: float = 0.05, polish_iterations: int = 10, robust: int = 0,
+                seed: int = 0, validation_members: int = 8, check: bool = True,
+                grid: bool = True, callback=None) -> dict:
     """Classical shapers and the gradient-designed burn on one scenario.
 
-    The shapers (``classical``, from :func:`burn_setup`) and the nominal optimum of :class:`BurnDesignProblem` (start
-    :func:`free_start`; Adam on the augmented Lagrangian of
-    :func:`tether_jax.design.optimise`), each re-simulated (:func:`evaluate_profile`);
-    with ``robust >= 2`` also the robust optimum over ``robust`` fuel members (mass and
-    fill, :func:`fuel_fill_sample` with ``seed``), started from the nominal optimum, and
-    every profile's mean / worst objective over ``validation_members`` fresh members.
-    ``check``: autodiff vs central differences of ``(objective, constraints)`` at the
-    start; ``grid``: :func:`star_grid` around each optimum.
+    The shapers (``classical``, from :func:`burn_setup`) and the nominal optimum of
+    :class:`BurnDesignProblem` (:func:`design_burn`: the best of
+    :func:`start_candidates`, Adam with a decaying step on the augmented Lagrangian of
+    :func:`tether_jax.design.optimise`, BFGS :func:`polish`), each re-simulated
+    (:func:`evaluate_profile`); with ``robust >= 2`` also the robust optimum over
+    ``robust`` fuel members (mass and fill, :func:`fuel_fill_sample` with ``seed``),
+    started from the nominal optimum, and every profile's mean / worst objective over
+    ``validation_members`` fresh members. ``check``: autodiff vs central differences of
+    ``(objective, constraints)`` at the start; ``grid``: :func:`star_grid` around each
+    optimum.
 
     Returns:
         the JSON-able dict of ``tether-jax optimise tow --manoeuvre burn --json``.
     """
     import jax.random as jr
 
-    from ._optim import check_design_gradient, optimise
+    from ._optim import check_design_gradient
 
     cl = classical
     key = jr.key(seed)
@@ -420,35 +645,36 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
     shaper_rows = [_entry(scenario, k, p, stats(p)) for k, p in cl["profiles"].items()]
     box = free_box(knots)
     problem = BurnDesignProblem(scenario, knots)
-    x0 = free_start(knots)
+    lon = cl["longitudinal"]
+    period = 2 * math.pi / (lon["omega"] * math.sqrt(1 - lon["zeta"] ** 2))
+    starts = start_candidates(scenario, knots, period)
     rep = {"objective_definition": OBJECTIVE_DEFINITION, "shapers": shaper_rows}
     if check:
-        gc = check_design_gradient(problem, jnp.asarray(x0), 1e-4)
+        gc = check_design_gradient(problem, jnp.asarray(starts["trapezoid"]), 1e-4)
         rep["gradient_check"] = {"max_rel_error": gc["max_rel_error"],
                                  "rel_error": [float(v) for v in gc["rel_error"]],
                                  "outputs": ["objective", "tension", "distance", "burn_end"]}
-    res = optimise(problem, box, x0, steps=steps, learning_rate=learning_rate,
-                   callback=callback)
-    opt_prof = problem.profile(jnp.asarray(res.x_best))
+    d = design_burn(problem, box, starts, steps=steps, learning_rate=learning_rate,
+                    polish_iterations=polish_iterations, callback=callback)
+    opt_prof = problem.profile(jnp.asarray(d["x"]))
     rep["optimum"] = _entry(scenario, "optimum", opt_prof, stats(opt_prof)) | {
-        "x": box.as_dict(res.x_best), "step": res.best_step, "feasible": res.feasible,
-        "history_objective": [float(v) for v in res.history["objective"]]}
+        "x": box.as_dict(d["x"])} | _design_record(d)
     if grid:
-        g = star_grid(problem, box, res.x_best)
+        g = star_grid(problem, box, d["x"])
         rep["optimum"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
                                                    "best_neighbour_objective", "confirmed")}
     if robust >= 2:
         m3, l3 = fuel_fill_sample(robust, key=key)
         rob = BurnDesignProblem(scenario, knots, m3, l3)
-        xr0 = np.clip(res.x_best, np.asarray(box.lower) + 1e-3, np.asarray(box.upper) - 1e-3)
-        rres = optimise(rob, box, xr0, steps=steps, learning_rate=learning_rate)
-        rprof = rob.profile(jnp.asarray(rres.x_best))
+        xr0 = np.clip(d["x"], np.asarray(box.lower) + 1e-3, np.asarray(box.upper) - 1e-3)
+        dr = design_burn(rob, box, {"nominal_optimum": xr0}, steps=steps,
+                         learning_rate=learning_rate, polish_iterations=polish_iterations)
+        rprof = rob.profile(jnp.asarray(dr["x"]))
         rep["robust"] = _entry(scenario, "robust", rprof, stats(rprof)) | {
-            "x": box.as_dict(rres.x_best), "step": rres.best_step, "feasible": rres.feasible,
-            "members": robust, "fuel_m3": [float(v) for v in m3],
-            "fuel_l3": [float(v) for v in l3]}
+            "x": box.as_dict(dr["x"]), "members": robust, "fuel_m3": [float(v) for v in m3],
+            "fuel_l3": [float(v) for v in l3]} | _design_record(dr)
         if grid:
-            g = star_grid(rob, box, rres.x_best)
+            g = star_grid(rob, box, dr["x"])
             rep["robust"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
                                                       "best_neighbour_objective", "confirmed")}
     rep["modes"] = {"longitudinal": cl["longitudinal"], "swing": cl["swing"]}
@@ -457,8 +683,10 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
                       "thrusting_threshold": 2.0 * float(scenario.min_tension),
                       "min_distance": float(scenario.min_distance),
                       "coast_start": float(scenario.coast_start), "t_end": float(scenario.t_end),
-                      "stretch_scale": float(scenario.stretch_scale), "angle_scale": ANGLE_SCALE,
-                      "knots": knots, "steps": steps, "robust": robust, "seed": seed,
+                      "stretch_scale": float(scenario.stretch_scale),
+                      "speed_scale": float(scenario.speed_scale), "angle_scale": ANGLE_SCALE,
+                      "knots": knots, "steps": steps, "polish_iterations": polish_iterations,
+                      "robust": robust, "seed": seed,
                       "validation_members": validation_members if robust >= 2 else 0}
     rep["simulate_args"] = scenario.simulate_args()
     return rep
