@@ -248,10 +248,10 @@ def deploy(
 
     Example:
         >>> from tether_jax.tether import paper_deployment
-        >>> model, y0 = paper_deployment("family", n_max=3)
-        >>> res = deploy(model, y0, jnp.linspace(0.0, 700.0, 3))
-        >>> bool(jnp.isfinite(res.insertion_times[0]))
-        True
+        >>> model, y0 = paper_deployment("family", n_max=32)  # 1 km segments
+        >>> res = deploy(model, y0, jnp.linspace(0.0, 1000.0, 3))
+        >>> round(float(res.insertion_times[0]))  # the first bead [s]
+        821
     """
     require_x64()
     if model.law is None:
