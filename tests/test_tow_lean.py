@@ -15,6 +15,7 @@
 
 import functools
 import types
+import zlib
 
 import jax
 import jax.numpy as jnp
@@ -81,7 +82,7 @@ LARGE = dict(l1=2.0e4, x1=50.0, x3=-30.0, l3=300.0, m3=900.0, Jx=4.0e5, Jy=2.0e6
 def test_lean_equals_autodiff_reference(name, geometry):
     cls = MODELS[name]
     params = TowParams(l1=30.0, F=2.0) if geometry == "table1" else TowParams(**LARGE)
-    q, qd = _states(cls, params, jax.random.key(hash((name, geometry)) % 2**31))
+    q, qd = _states(cls, params, jax.random.key(zlib.crc32(f"{name}-{geometry}".encode())))
     a_lean, a_ref, t_lean, t_ref = _both(cls, params, q, qd)
     assert _rel(a_lean, a_ref) < 1e-12
     assert _rel(t_lean, t_ref) < 1e-12
@@ -138,6 +139,25 @@ def test_lean_parameter_derivatives_match_reference(name):
     d = jax.jit(lambda x, ref: jax.jvp(lambda x: out(x, ref), (x,), (dx,))[1], static_argnums=1)
     lean, ref = np.asarray(d(x, False)), np.asarray(d(x, True))
     np.testing.assert_allclose(lean, ref, rtol=1e-10, atol=1e-12 * np.max(np.abs(ref)))
+
+
+def test_mark_hook_keeps_values():
+    # simulate(batched=True) passes a fusion barrier (x / runtime 1) as `mark` on CPU;
+    # every model's accelerations are emitted alike, so one model is checked
+    params = TowParams(**LARGE)
+    q, qd = _states(MODELS["paper"], params, jax.random.key(3), n=4)
+    seen = []
+
+    def mark(x):
+        seen.append(x)
+        return x / (1.0 + 0.0 * x)
+
+    run = jax.jit(jax.vmap(lambda q, qd: (_lean.paper_accelerations(q, qd, params),
+                                          _lean.paper_accelerations(q, qd, params, mark))))
+    plain, marked = run(q, qd)
+    assert len(seen) >= 15  # sines/cosines, mass matrix and force entries at least
+    # the same formulas; the fusion boundaries may change XLA's contractions (rounding)
+    assert _rel(np.stack(marked, -1), np.stack(plain, -1)) < 1e-13
 
 
 def test_simulate_flat_state_matches_pair_state_solve():

@@ -23,6 +23,7 @@ regenerates it and compares, and a test that holds it to the autodiff reference 
 random states. SymPy is needed only to (re)generate, never to run.
 """
 
+import re
 from collections.abc import Callable, Sequence
 from fractions import Fraction
 
@@ -330,6 +331,7 @@ def emit_function(
     block: Sequence[tuple],
     steps: Sequence[tuple] = (),
     outputs: Sequence = (),
+    mark_shared: int | None = None,
 ) -> tuple[str, dict[str, int]]:
     """Python source of a function of ``jax.numpy`` scalars that returns a tuple.
 
@@ -345,13 +347,20 @@ def emit_function(
         steps: ``(symbol, expression)`` assignments evaluated after the block, in order
             (e.g. :func:`ldl_solve`'s factorisation).
         outputs: expressions (of the symbols above) returned as a tuple.
+        mark_shared: when given, the function takes a last argument ``mark`` (default
+            ``None``: the identity), applied to the sines and cosines, to the block's
+            results and to every common subexpression that the code uses at least
+            ``mark_shared`` times: the hook for a fusion barrier (XLA on CPU recomputes
+            the shared work of a vmapped field once per output otherwise; see
+            :func:`tether_jax.tow.simulate`). The formulas are unchanged.
 
     Returns:
         ``(source, counts)``: ``counts["ops"]`` the arithmetic operations of the emitted
         code (SymPy's :func:`~sympy.count_ops`), ``counts["sin_cos"]`` its sines and cosines.
     """
     pr = _printer()
-    lines = [f"def {name}({', '.join(a for a, _, _ in args)}):", f'    """{doc}"""']
+    names = [a for a, _, _ in args] + ([] if mark_shared is None else ["mark=None"])
+    lines = [f"def {name}({', '.join(names)}):", f'    """{doc}"""']
     for a, syms, by_attr in args:
         if by_attr:
             lines += [f"    {s} = {a}.{s}" for s in syms]
@@ -360,9 +369,20 @@ def emit_function(
     exprs = [expand_trig_sums(sp.sympify(e)) for _, e in block]
     reps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_c"), optimizations="basic")
     assigned = [*reps, *zip((s for s, _ in block), reduced), *steps]
+    printed = [(s, pr.doprint(e)) for s, e in assigned]
+    marked = set()
+    if mark_shared is not None:
+        lines.append("    mark = (lambda x: x) if mark is None else mark")
+        text = "\n".join(c for _, c in printed) + "\n" + "\n".join(pr.doprint(e) for e in outputs)
+        uses = {}
+        for tok in re.findall(r"\b_c\d+\b", text):
+            uses[tok] = uses.get(tok, 0) + 1
+        marked = {str(s) for s, _ in block}
+        marked |= {str(s) for s, c in printed[: len(reps)]
+                   if "jnp.sin(" in c or "jnp.cos(" in c or uses.get(str(s), 0) >= mark_shared}
     ops = 0
-    for s, e in assigned:
-        lines.append(f"    {s} = {pr.doprint(e)}")
+    for (s, e), (_, c) in zip(assigned, printed):
+        lines.append(f"    {s} = mark({c})" if str(s) in marked else f"    {s} = {c}")
         ops += sp.count_ops(e)
     outs = [pr.doprint(e) for e in outputs]
     ops += sum(sp.count_ops(e) for e in outputs)
