@@ -118,6 +118,41 @@ def test_polish_converges_on_an_analytic_problem():
     assert out["multipliers"][0] == pytest.approx(1.0, abs=0.05)
 
 
+def test_star_grid_verdict_on_an_analytic_problem():
+    from tether_jax.design._optim import Box
+    box = Box(("a", "b"), [0.0, 0.0], [3.0, 5.0], (False, False))
+    at = mn.star_grid(_Quadratic(), box, np.array([1.5, 2.25]))
+    assert at["confirmed"] and at["members"] == 5 and at["centre_feasible"]
+    off = mn.star_grid(_Quadratic(), box, np.array([1.0, 1.5]))  # feasible, not optimal
+    assert off["centre_feasible"] and not off["confirmed"]
+    assert off["best_neighbour_objective"] < off["centre_objective"]
+
+
+def test_tension_constraint_covers_the_reported_min_tension():
+    """The constraint's soft minimum weighs every thrusting save (F >= 2 T_min) fully, so
+    it never exceeds the reported min_tension; saves well below the threshold drop out."""
+    from types import SimpleNamespace
+    sc = mn.BurnScenario(F_max=10.0, min_tension=0.5, coast_start=30.0, t_end=40.0, n_out=41)
+    prof = ThrustProfile([0.0, 10.0, 20.0], [10.0, 10.0, 0.0])
+    ts = jnp.linspace(0.0, 40.0, 41)
+    F = prof(ts)
+
+    @eqx.filter_jit
+    def metrics(T):
+        res = SimpleNamespace(ts=ts, angles=jnp.zeros((41, 5)), tension=T,
+                              tug_debris_distance=100.0 + 0.0 * ts, min_distance=100.0,
+                              success=jnp.asarray(True))
+        return sc.metrics(prof, res)
+
+    T = jnp.asarray(0.9 * np.asarray(F) + np.random.default_rng(0).uniform(0.0, 1.0, 41))
+    m = metrics(T.at[18].set(0.05))  # F(18 s) = 2 N: thrusting, counted
+    assert float(m["min_tension"]) == pytest.approx(0.05)
+    assert float(m["soft_min_tension"]) <= float(m["min_tension"]) + 1e-12
+    assert float(m["soft_min_tension"]) > 0.05 - 0.01 * math.log(41)
+    m = metrics(T.at[18].set(5.0).at[20].set(0.0))  # F(20 s) = 0: not thrusting
+    assert float(m["soft_min_tension"]) > 0.5
+
+
 @pytest.fixture(scope="module")
 def report():
     """A small burn: F_max = 100 N (swing modes 10x faster, short shapers), 2 knots,

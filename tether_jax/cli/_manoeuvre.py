@@ -2,7 +2,7 @@
 
 The spatial elastic tow delivers ``--delta-v`` within ``--max-thrust`` and coasts; the
 step, Posicast, ZV, ZVD, multi-mode ZVD and bang-off-bang burns (from the model's own
-frequencies) and a gradient-designed free profile (``--steps`` Adam steps, default 150,
+frequencies) and a gradient-designed free profile (``--steps`` Adam steps, default 60,
 then a BFGS polish; ``--robust K``: also over K fuel masses and fills) are each re-simulated and reported with the ``tow simulate``
 arguments that reproduce them (:mod:`tether_jax.design.manoeuvre`).
 """
@@ -63,7 +63,7 @@ def run(args) -> int:
     knots = 4 if args.knots is None else args.knots
     if knots < 2 or knots > 30:
         raise CliError(f"--knots must be in [2, 30], got {knots}")
-    steps = 150 if args.steps is None else args.steps
+    steps = 60 if args.steps is None else args.steps
     check_size("--steps", steps, 1, lambda k: 4096 * k)
     check_size("--robust", max(args.robust, 1), 1, lambda m: 2**24 * m)
 

@@ -236,13 +236,17 @@ class BurnScenario(eqx.Module):
                            speed_scale=self.speed_scale)
         on = self.thrusting(profile, ts)
         T_on = jnp.where(on, res.tension, jnp.inf)
+        # the constraint's version: every save weighted in by a C1 smooth step of F(t) that
+        # reaches 1 at the threshold 2 T_min (continuous in the knots, unlike the mask)
+        u = jnp.clip((profile(ts) - 1.8 * self.min_tension) / (0.2 * self.min_tension), 0.0, 1.0)
+        T_soft = res.tension + (1.0 - u * u * (3.0 - 2.0 * u)) * self.F_max
         coast = ts >= self.coast_start * (1.0 - 1e-12)
         D_coast = jnp.where(coast, res.tug_debris_distance, jnp.inf)
         return {"objective": J, "min_tension": jnp.min(T_on),
                 "closing_speed": closing_speed(ts, res.tug_debris_distance,
                                                coast_start=self.coast_start),
                 "min_tug_debris_distance": res.min_distance,
-                "soft_min_tension": soft_min(T_on, 0.02 * self.min_tension),
+                "soft_min_tension": soft_min(T_soft, 0.02 * self.min_tension),
                 "soft_min_coast_distance": soft_min(D_coast, 0.01 * self.min_distance),
                 "success": res.success}
 
@@ -376,13 +380,16 @@ def _dx_dz(box: Box, z):
 
 
 def polish(problem, box: Box, x0, multipliers, *, scale: float, penalty: float = 20.0,
-           iterations: int = 12, rounds: int = 3, first_step: float = 0.05) -> dict:
+           iterations: int = 15, rounds: int = 4, first_step: float = 0.05,
+           max_step: float = 0.5) -> dict:
     """The quasi-Newton phase of :func:`design_burn` after Adam: ``rounds`` of BFGS
     (``iterations`` each, Armijo backtracking) on the augmented-Lagrangian merit of
     :func:`tether_jax.design.optimise` (objective ``scale``, ``penalty`` ``mu``) in the
     unconstrained variables of ``box``, starting from ``multipliers``; after each round
     the multipliers are updated (``lam <- max(0, lam + mu g)``) and ``mu`` is raised 5x
     when the largest violation did not fall to a quarter (the method of multipliers).
+    Steps are at most ``max_step`` long in the unconstrained variables; a trial whose
+    solve fails is rejected (the line search backtracks).
     Every trial point is one call of the already compiled
     :func:`~tether_jax.design.evaluate_with_jacobian` (value and Jacobian): the polish
     adds no compilation.
@@ -401,7 +408,11 @@ def polish(problem, box: Box, x0, multipliers, *, scale: float, penalty: float =
 
     def merit(z):
         x = box.to_physical(jnp.asarray(z))
-        ev, jac = evaluate_with_jacobian(problem, x)
+        try:
+            ev, jac = evaluate_with_jacobian(problem, x)
+        except (eqx.EquinoxRuntimeError, jax.errors.JaxRuntimeError):
+            # a failed solve inside the Jacobian (e.g. a degenerate event): reject the point
+            return np.inf, np.zeros(z.size), np.full(len(lam), np.inf)
         g, jac = np.asarray(ev.constraints), np.asarray(jac)
         J = float(ev.objective)
         sh = np.maximum(0.0, lam / mu + g)
@@ -425,6 +436,7 @@ def polish(problem, box: Box, x0, multipliers, *, scale: float, penalty: float =
             if gr @ d >= 0:  # not a descent direction: restart from the scaled gradient
                 H, first = identity(gr), True
                 d = -H @ gr
+            d *= min(1.0, max_step / max(np.linalg.norm(d), 1e-300))
             step, accepted = 1.0, False
             for _ in range(6):
                 zt = z + step * d
@@ -458,7 +470,10 @@ def polish(problem, box: Box, x0, multipliers, *, scale: float, penalty: float =
 class BurnDesignProblem(eqx.Module):
     """Objective and constraints of the free burn profile (``x -> Evaluation``).
 
-    Constraints (``<= 0``): ``(T_min - softmin T_thrusting) / T_min``, ``(D_min - softmin
+    Constraints (``<= 0``): ``(T_min - softmin T_thrusting) / T_min`` (``T_thrusting``: the
+    tension at every save plus ``(1 - w) F_max``, ``w`` a C1 smooth step of ``F(t)`` from 0
+    at ``1.8 T_min`` to 1 at ``2 T_min``, so the constraint is continuous in the knots and
+    covers every save of the reported ``min_tension``), ``(D_min - softmin
     D_coast) / D_min``, ``(t_burn - max_burn_time) / max_burn_time``; the soft minima span
     every fuel member. ``m3``, ``l3``: the members (one = nominal). ``max_burn_time``
     [s]: the latest end of the burn (default and at most ``coast_start``).
@@ -503,9 +518,9 @@ class BurnDesignProblem(eqx.Module):
         return Evaluation(J, g, ok)
 
 
-def design_burn(problem: "BurnDesignProblem", box: Box, starts: dict, *, steps: int = 150,
-                learning_rate: float = 0.05, decay: float = 0.1, polish_iterations: int = 10,
-                polish_rounds: int = 3, callback=None) -> dict:
+def design_burn(problem: "BurnDesignProblem", box: Box, starts: dict, *, steps: int = 60,
+                learning_rate: float = 0.05, decay: float = 0.1, polish_iterations: int = 15,
+                polish_rounds: int = 4, callback=None) -> dict:
     """Optimise one burn problem: the best feasible of the ``starts`` (``{name: x}``;
     else the least infeasible), Adam on the augmented Lagrangian
     (:func:`tether_jax.design.optimise`) with the step decaying exponentially from
@@ -557,11 +572,14 @@ def _design_record(d: dict) -> dict:
     return out
 
 
-def star_grid(problem: BurnDesignProblem, box: Box, centre, half_width: float = 0.02) -> dict:
-    """The design and its ``2 n`` neighbours ``x +- w (upper - lower) e_i`` (clipped),
-    evaluated in one vmapped program: *confirmed* when no feasible neighbour has a lower
-    objective (a product grid, ``3^n``, is too large for ``n = 2 knots`` variables)."""
-    from ._optim import _evaluate_batch
+def star_grid(problem: BurnDesignProblem, box: Box, centre, half_width: float = 0.02,
+              vmap: bool = False) -> dict:
+    """The design and its ``2 n`` neighbours ``x +- w (upper - lower) e_i`` (clipped):
+    *confirmed* when no feasible neighbour has a lower objective (a product grid, ``3^n``,
+    is too large for ``n = 2 knots`` variables). ``vmap=False`` (default): evaluated one
+    by one with the optimiser's own compiled value-and-Jacobian program (the numbers the
+    optimum was chosen on, no new compilation); ``vmap=True``: one vmapped program."""
+    from ._optim import _evaluate_batch, evaluate_with_jacobian
 
     c = np.asarray(centre, float)
     lo, hi = np.asarray(box.lower), np.asarray(box.upper)
@@ -572,14 +590,22 @@ def star_grid(problem: BurnDesignProblem, box: Box, centre, half_width: float = 
             x[i] = np.clip(c[i] + sgn * half_width * (hi[i] - lo[i]), lo[i], hi[i])
             X.append(x)
     X = np.stack(X)
-    ev = _evaluate_batch(problem, jnp.asarray(X))
-    obj, con = np.asarray(ev.objective), np.asarray(ev.constraints)
-    feas = np.asarray(ev.success) & np.all(con <= 0, axis=1) & np.isfinite(obj)
+    if vmap:
+        ev = _evaluate_batch(problem, jnp.asarray(X))
+        obj, con, ok = (np.asarray(ev.objective), np.asarray(ev.constraints),
+                        np.asarray(ev.success))
+    else:
+        evs = [evaluate_with_jacobian(problem, jnp.asarray(x))[0] for x in X]
+        obj = np.array([float(e.objective) for e in evs])
+        con = np.stack([np.asarray(e.constraints) for e in evs])
+        ok = np.array([bool(e.success) for e in evs])
+    feas = ok & np.all(con <= 0, axis=1) & np.isfinite(obj)
     better = feas[1:] & (obj[1:] < obj[0] - 1e-9 * abs(obj[0]))
     return {"x": X, "objective": obj, "feasible": feas, "centre_objective": float(obj[0]),
             "centre_feasible": bool(feas[0]), "best_neighbour_objective":
             float(np.min(np.where(feas[1:], obj[1:], np.inf))),
-            "confirmed": bool(feas[0]) and not bool(np.any(better)), "members": int(len(X))}
+            "confirmed": bool(feas[0]) and not bool(np.any(better)), "members": int(len(X)),
+            "vmapped": vmap}
 
 
 def _entry(scenario, name, profile, stats=None) -> dict:
@@ -614,8 +640,8 @@ def burn_setup(delta_v: float, *, F_max: float = 10.0, coast_horizon: float = 10
     return sc, cl
 
 
-def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, steps: int = 150,
-                learning_rate: float = 0.05, polish_iterations: int = 10, robust: int = 0,
+def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, steps: int = 60,
+                learning_rate: float = 0.05, polish_iterations: int = 15, robust: int = 0,
                 seed: int = 0, validation_members: int = 8, check: bool = True,
                 grid: bool = True, callback=None) -> dict:
     """Classical shapers and the gradient-designed burn on one scenario.
@@ -662,7 +688,8 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
     if grid:
         g = star_grid(problem, box, d["x"])
         rep["optimum"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
-                                                   "best_neighbour_objective", "confirmed")}
+                                                   "best_neighbour_objective", "confirmed",
+                                                   "vmapped")}
     if robust >= 2:
         m3, l3 = fuel_fill_sample(robust, key=key)
         rob = BurnDesignProblem(scenario, knots, m3, l3)
@@ -676,7 +703,8 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
         if grid:
             g = star_grid(rob, box, dr["x"])
             rep["robust"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
-                                                      "best_neighbour_objective", "confirmed")}
+                                                      "best_neighbour_objective", "confirmed",
+                                                      "vmapped")}
     rep["modes"] = {"longitudinal": cl["longitudinal"], "swing": cl["swing"]}
     rep["problem"] = {"delta_v": float(scenario.delta_v), "F_max": float(scenario.F_max),
                       "impulse": float(scenario.impulse), "min_tension": float(scenario.min_tension),
