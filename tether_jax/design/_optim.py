@@ -118,14 +118,23 @@ def _as_vector(ev: Evaluation) -> Float[Array, " outputs"]:
 @eqx.filter_jit
 def evaluate_with_jacobian(evaluate, x: Float[Array, " vars"]):
     """``(evaluate(x), J)`` with ``J = d(objective, *constraints)/dx`` of shape
-    ``(1 + constraints, vars)`` by ``jax.jacrev``: one compiled program, shared by the
-    optimiser steps and the gradient check (so the check tests what the optimiser uses)."""
+    ``(1 + constraints, vars)``: one compiled program, shared by the optimiser steps and
+    the gradient check (so the check tests what the optimiser uses).
+
+    By ``jax.jacrev``, or by ``jax.jacfwd`` when ``evaluate`` offers a forward-mode twin:
+    a method ``forward_mode()`` returning the same problem with a solve that supports
+    ``jax.jvp`` (or ``None`` when it has none). With a few design variables forward mode
+    is the cheaper one (the tow design, 4 variables: about 2-4x its forward solve against
+    8-13x by ``jacrev``; docs/performance.md)."""
+    twin = getattr(evaluate, "forward_mode", None)
+    twin = twin() if callable(twin) else None
+    problem = evaluate if twin is None else twin
 
     def f(x):
-        ev = evaluate(x)
+        ev = problem(x)
         return _as_vector(ev), ev
 
-    jac, ev = jax.jacrev(f, has_aux=True)(x)
+    jac, ev = (jax.jacrev if twin is None else jax.jacfwd)(f, has_aux=True)(x)
     return ev, jac
 
 
@@ -193,7 +202,7 @@ def optimise(
     ``J(x)/s + mu/2 sum(max(0, lam/mu + g)^2 - (lam/mu)^2)`` minimised by Adam over the
     unconstrained ``z`` of ``box``; the multipliers are updated ``lam <- max(0, lam + mu
     g)`` every ``update_every`` steps. Each step runs two compiled programs:
-    :func:`evaluate_with_jacobian` (the solve and ``jacrev`` of objective and constraints,
+    :func:`evaluate_with_jacobian` (the solve and the Jacobian of objective and constraints,
     the same program the gradient check of :func:`design_report` uses) and a small one
     (merit, chain rule through the bounds, optax and multiplier updates).
 

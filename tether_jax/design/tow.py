@@ -20,8 +20,10 @@ through the conservative :func:`~tether_jax.design._optim.soft_min` of the tensi
 of fuel masses ``m3`` (``vmap`` inside the loss) and requires the tension on every member.
 """
 
+import copy
 from collections.abc import Sequence
 
+import diffrax as dfx
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -183,6 +185,12 @@ class TowDesignProblem(eqx.Module):
         softness: soft-min scale [N].
         horizon: [s]. n_out: save times (static). model: static. rtol, atol, solver:
             as :func:`tether_jax.integrate` (static).
+        adjoint: how the planar solve is differentiated (static): ``"reverse"`` (default;
+            ``jax.grad``/``jacrev``, diffrax's recursive checkpointing) or ``"forward"``
+            (``jax.jvp``/``jacfwd`` only, diffrax's ``ForwardMode``). The optimiser's
+            Jacobian (:func:`~tether_jax.design.evaluate_with_jacobian`) uses the forward
+            twin (:meth:`forward_mode`) whatever this is: with 4 design variables it
+            costs ~2-4x a forward solve, reverse mode 8-13x (docs/performance.md).
     """
 
     params: TowParams
@@ -196,11 +204,13 @@ class TowDesignProblem(eqx.Module):
     rtol: float = eqx.field(static=True)
     atol: float = eqx.field(static=True)
     solver: str = eqx.field(static=True)
+    adjoint: str = eqx.field(static=True, default="reverse")
 
     def __init__(self, params: TowParams | None = None, *, fuel_masses=None,
                  angles0=INITIAL_ANGLES, min_tension: float = 0.5, softness: float | None = None,
                  horizon: float = 3000.0, n_out: int = 301, model: str = "paper",
-                 rtol: float = 1e-9, atol: float = 1e-10, solver: str = "dopri8"):
+                 rtol: float = 1e-9, atol: float = 1e-10, solver: str = "dopri8",
+                 adjoint: str = "reverse"):
         self.params = TowParams() if params is None else params
         fm = self.params.m3 if fuel_masses is None else fuel_masses
         self.fuel_masses = jnp.atleast_1d(jnp.asarray(fm, float))
@@ -221,6 +231,9 @@ class TowDesignProblem(eqx.Module):
             raise ValueError(f"`model` must be 'paper' or 'exact', got {model!r}.")
         self.n_out, self.model, self.rtol, self.atol = n_out, model, rtol, atol
         self.solver = solver
+        if adjoint not in ("reverse", "forward"):
+            raise ValueError(f"`adjoint` must be 'reverse' or 'forward', got {adjoint!r}.")
+        self.adjoint = adjoint
 
     def run(self, x: Float[Array, " 4"], m3=None) -> TowRun:
         """The trajectory of design ``x`` with fuel mass ``m3`` (default the first)."""
@@ -230,10 +243,21 @@ class TowDesignProblem(eqx.Module):
         ts = jnp.linspace(0.0, 1.0, self.n_out) * self.horizon
         tow = RampedTow(p, ramp, self.model)
         sol = integrate(tow.vector_field, (self.angles0, jnp.zeros(3)), ts, rtol=self.rtol,
-                        atol=self.atol, solver=self.solver, max_steps=16_384, throw=False)
+                        atol=self.atol, solver=self.solver, max_steps=16_384, throw=False,
+                        adjoint=dfx.ForwardMode() if self.adjoint == "forward" else None)
         q, qd = sol.ys
         tension = jax.vmap(tow.tension)(sol.ts, q, qd)
         return TowRun(sol.ts, q, qd, jax.vmap(ramp)(sol.ts), tension, sol.success)
+
+    def forward_mode(self) -> "TowDesignProblem | None":
+        """This problem with ``adjoint="forward"`` (``None`` for the spatial model, whose
+        solve has no forward mode): what :func:`~tether_jax.design.evaluate_with_jacobian`
+        differentiates with ``jax.jacfwd``."""
+        if self.model == "spatial":
+            return None
+        twin = copy.copy(self)
+        object.__setattr__(twin, "adjoint", "forward")  # a frozen module: set on the copy
+        return twin
 
     def __call__(self, x: Float[Array, " 4"]) -> Evaluation:
         runs = jax.vmap(lambda m3: self.run(x, m3))(self.fuel_masses)
