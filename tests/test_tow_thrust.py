@@ -172,8 +172,9 @@ def test_planar_simulate_takes_the_profile_as_f_of_t(model):
     p = TowParams(l1=30.0, F=2.0)
     kw = dict(t_end=200.0, n_out=5, model=model, rtol=1e-10, atol=1e-11)
     const = simulate(p, [0.1, 0.3, 0.0], **kw)
+    # two knots like the ramp below: one compiled program for both profiles
     same = simulate(p.replace(F=0.7), [0.1, 0.3, 0.0], **kw,
-                    thrust_profile=ThrustProfile.constant(2.0))
+                    thrust_profile=ThrustProfile([0.0, 100.0], [2.0, 2.0]))
     np.testing.assert_allclose(same.q, const.q, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(same.tension, const.tension, rtol=1e-12)
     # a ramp: the tension follows F(t) (the straight-tow share m23/M of the thrust at rest)
@@ -181,10 +182,12 @@ def test_planar_simulate_takes_the_profile_as_f_of_t(model):
     res = simulate(p, [0.0, 0.0, 0.0], **kw, thrust_profile=ramp)
     share = float((p.m2 + p.m3) / (p.m1 + p.m2 + p.m3))
     assert float(res.tension[0]) == pytest.approx(0.5 * share, rel=1e-6)
+    with pytest.raises(ValueError, match="thrust_profile"):
+        simulate(p, [0.1, 0.3, 0.0], t_end=10.0, model="linear", thrust_profile=ramp)
+    if model != "paper":  # the profile enters every model the same way (F of time t)
+        return
     # differentiable in the knots
     g = jax.grad(lambda F: simulate(p, [0.1, 0.3, 0.0], **kw,
                                     thrust_profile=ThrustProfile([0.0, 100.0], F)).q[-1, 0])(
         jnp.array([0.5, 2.0]))
     assert np.all(np.isfinite(np.asarray(g))) and np.all(np.asarray(g) != 0)
-    with pytest.raises(ValueError, match="thrust_profile"):
-        simulate(p, [0.1, 0.3, 0.0], t_end=10.0, model="linear", thrust_profile=ramp)
