@@ -3,17 +3,22 @@
 The shapers (step, Posicast, ZV, ZVD, multi-mode ZVD, bang-off-bang, from the model's
 own frequencies) and the free few-knot profile optimised nominally and robustly (fuel
 mass and fill inside the loss), each re-simulated; every profile's mean / worst
-objective over fresh fuel members; the trade-off of the objective against the burn time
-(the optimum under a cap on the burn's end). Writes ``burn.json`` (the report of
-``tether-jax optimise tow --manoeuvre burn --compare-shapers --json``), ``tradeoff.json``
-and figures (profiles, responses, trade-off) to ``--out``.
+objective over fresh fuel members; the trade-off of the objective against the burn time:
+the classical shapers at lower thrust levels (``--levels``, fractions of F_max: longer
+burns of the same delta-v, modes recomputed at each level) and the optimum under caps on
+the burn's end (``--caps``, multiples of the step's burn time). Writes ``burn.json`` (the
+report of ``tether-jax optimise tow --manoeuvre burn --compare-shapers --json``),
+``tradeoff.json`` and figures (profiles, responses, trade-off) to ``--out``.
 
     python experiments/design_manoeuvre.py [--out out/design_manoeuvre] [--delta-v 0.05]
-        [--steps 30] [--robust 4] [--validation 8] [--knots 4] [--caps 1.05,1.5]
+        [--steps 60] [--polish 12] [--robust 3] [--validation 6] [--knots 4]
+        [--caps 1.05,1.3] [--levels 0.5,0.25]
 """
 
 import argparse
 import json
+import math
+import time
 from pathlib import Path
 
 import matplotlib
@@ -26,7 +31,7 @@ from _common import jsonable
 
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.design import manoeuvre as mn
-from tether_jax.design._optim import optimise
+from tether_jax.design import shapers as sh
 from tether_jax.tow.thrust import ThrustProfile
 
 
@@ -35,52 +40,108 @@ def main(argv=None):
     ap.add_argument("--out", default="out/design_manoeuvre")
     ap.add_argument("--delta-v", type=float, default=0.05)
     ap.add_argument("--max-thrust", type=float, default=10.0)
-    ap.add_argument("--steps", type=int, default=30)
-    ap.add_argument("--robust", type=int, default=4)
-    ap.add_argument("--validation", type=int, default=8)
+    ap.add_argument("--steps", type=int, default=60)
+    ap.add_argument("--polish", type=int, default=12, help="BFGS polish iterations")
+    ap.add_argument("--robust", type=int, default=3)
+    ap.add_argument("--validation", type=int, default=6)
     ap.add_argument("--knots", type=int, default=4)
     ap.add_argument("--coast-horizon", type=float, default=100.0)
-    ap.add_argument("--caps", default="1.05,1.5",
+    ap.add_argument("--caps", default="1.05,1.3",
                     help="trade-off: caps on the burn's end, multiples of the step's burn time")
+    ap.add_argument("--trade-steps", type=int, default=40, help="Adam steps per capped optimum")
+    ap.add_argument("--levels", default="0.5,0.25",
+                    help="trade-off: thrust levels of the classical shapers, fractions of F_max")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     sc, cl = mn.burn_setup(args.delta_v, F_max=args.max_thrust,
                            coast_horizon=args.coast_horizon)
-    rep = mn.burn_report(sc, cl, knots=args.knots, steps=args.steps, robust=args.robust,
+    t0 = time.perf_counter()
+    rep = mn.burn_report(sc, cl, knots=args.knots, steps=args.steps,
+                         polish_iterations=args.polish, robust=args.robust,
                          validation_members=args.validation,
                          callback=lambda k, info: print(f"step {k}: J = {float(info['objective']):.5g}",
                                                         flush=True))
     (out / "burn.json").write_text(json.dumps(jsonable(rep), indent=1))
     print(json.dumps(jsonable({k: rep[k] for k in ("gradient_check", "modes", "problem")
                                if k in rep}), indent=1))
+    print(f"report in {time.perf_counter() - t0:.0f} s", flush=True)
     rows = rep["shapers"] + [rep["optimum"]] + ([rep["robust"]] if "robust" in rep else [])
     for e in rows:
-        print(f"{e['name']:>14}: J {e['objective']:.4g}  Tmin {e['min_tension']:.4g} N  "
-              f"Dmin {e['min_tug_debris_distance']:.5g} m  burn {e['burn_time']:.1f} s  "
-              f"fresh mean/worst {e.get('fresh_sample_mean')}/{e.get('fresh_sample_worst')}",
-              flush=True)
+        print(f"{e['name']:>14}: J {e['objective']:.4g}  v_c {e['closing_speed']:.4g} m/s  "
+              f"Tmin {e['min_tension']:.4g} N  Dmin {e['min_tug_debris_distance']:.5g} m  "
+              f"burn {e['burn_time']:.1f} s  fresh mean/worst {e.get('fresh_sample_mean')}/"
+              f"{e.get('fresh_sample_worst')}", flush=True)
+    for k in ("optimum", "robust"):
+        if k in rep:
+            print(k, json.dumps(jsonable({q: rep[k].get(q) for q in
+                                          ("start", "start_objectives", "step",
+                                           "adam_best_objective", "polish", "grid")})),
+                  flush=True)
 
-    # trade-off: the nominal optimum with the burn's end capped
+    # trade-off 1: the classical shapers at lower thrust levels (longer burns, same delta-v)
+    trade = {"shapers": [], "optimum": []}
+    for lv in [float(v) for v in args.levels.split(",") if v]:
+        c = sh.classical_profiles(sc.params, sc.line, args.delta_v, lv * args.max_thrust)
+        for name, prof in c["profiles"].items():
+            if float(prof.t[-1]) > float(sc.coast_start):
+                print(f"level {lv}: {name} burn {float(prof.t[-1]):.1f} s > coast start, left out")
+                continue
+            m = mn.evaluate_profile(sc, prof)
+            trade["shapers"].append({"name": name, "level": lv, "burn_time": float(prof.t[-1]),
+                                     **m, "thrust_profile": prof.as_dict()})
+            print(f"level {lv}: {name} burn {float(prof.t[-1]):.1f} s J {m['objective']:.4g} "
+                  f"Tmin {m['min_tension']:.3g}", flush=True)
+    # trade-off 2: the nominal optimum with the burn's end capped
     tau0 = rep["shapers"][0]["burn_time"]
     box = mn.free_box(args.knots)
-    trade = []
+    lon = rep["modes"]["longitudinal"]
+    period = 2 * math.pi / (lon["omega"] * math.sqrt(1 - lon["zeta"] ** 2))
+    starts = mn.start_candidates(sc, args.knots, period)
+    starts["nominal_optimum"] = np.clip(np.array(list(rep["optimum"]["x"].values())),
+                                        np.asarray(box.lower) + 1e-3, np.asarray(box.upper) - 1e-3)
     for c in [float(v) for v in args.caps.split(",") if v]:
         cap = min(c * tau0, float(sc.coast_start))
+        t1 = time.perf_counter()
         prob = mn.BurnDesignProblem(sc, args.knots, max_burn_time=cap)
-        res = optimise(prob, box, mn.free_start(args.knots), steps=args.steps,
-                       learning_rate=0.05)
-        prof = prob.profile(jnp.asarray(res.x_best))
+        d = mn.design_burn(prob, box, starts, steps=args.trade_steps,
+                           polish_iterations=args.polish)
+        prof = prob.profile(jnp.asarray(d["x"]))
         m = mn.evaluate_profile(sc, prof)
-        trade.append({"cap": cap, "burn_time": float(prof.t[-1]), "feasible": res.feasible,
-                      **m, "thrust_profile": prof.as_dict()})
+        trade["optimum"].append({"cap": cap, "burn_time": float(prof.t[-1]),
+                                 "feasible": d["feasible"], "start": d["start"], **m,
+                                 "thrust_profile": prof.as_dict()})
         print(f"cap {cap:.1f} s: burn {float(prof.t[-1]):.1f} s, J {m['objective']:.4g}, "
-              f"feasible {res.feasible}", flush=True)
+              f"Tmin {m['min_tension']:.3g}, feasible {d['feasible']}, start {d['start']} "
+              f"({time.perf_counter() - t1:.0f} s)", flush=True)
     (out / "tradeoff.json").write_text(json.dumps(jsonable(trade), indent=1))
-    _figures(out, sc, rows, trade)
+    terms = {e["name"]: decomposition(sc, e) for e in rows}
+    for k, v in terms.items():
+        print(f"{k:>14}: ringing {v['ringing']:.3e}  closing {v['closing']:.4e}  angles "
+              f"{v['angles']:.3e}  (J {v['total']:.4e})", flush=True)
+    (out / "terms.json").write_text(json.dumps(jsonable(terms), indent=1))
+    _figures(out, sc, rows, trade, rep)
+    print(f"total {time.perf_counter() - t0:.0f} s")
 
 
-def _figures(out, sc, rows, trade):
+def decomposition(sc, e) -> dict:
+    """The objective's three terms (ringing of D, closing speed, angles) of a report entry,
+    re-simulated through :meth:`BurnScenario.run` and computed from its series."""
+    p = ThrustProfile.from_json(e["thrust_profile"])
+    r = sc.run(p)
+    t, D, a = np.asarray(r.ts), np.asarray(r.tug_debris_distance), np.asarray(r.angles)
+    kw = dict(coast_start=float(sc.coast_start), stretch_scale=float(sc.stretch_scale),
+              speed_scale=float(sc.speed_scale))
+    z = np.zeros_like(t)
+    ring = float(mn.burn_objective(t, D, z, z, z, z, **kw))
+    v = float(mn.closing_speed(t, D, coast_start=float(sc.coast_start)))
+    closing = 0.5 * (v / float(sc.speed_scale)) ** 2
+    total = float(mn.burn_objective(t, D, a[:, 0], a[:, 1], a[:, 2], a[:, 3], **kw))
+    return {"ringing": ring - closing, "closing": closing, "angles": total - ring,
+            "total": total, "closing_speed": v}
+
+
+def _figures(out, sc, rows, trade, rep):
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
     for e in rows:
         p = ThrustProfile.from_json(e["thrust_profile"])
@@ -95,22 +156,41 @@ def _figures(out, sc, rows, trade):
     axes[2].set_xlabel("t [s]")
     for ax in axes:
         ax.axvline(float(sc.coast_start), color="k", lw=0.5, ls="--")
+    axes[1].axhline(float(sc.min_tension), color="r", lw=0.5, ls=":")
     axes[0].legend(fontsize=7, ncol=4)
-    fig.suptitle("burn: profiles and responses (dashed: coast window start)")
+    fig.suptitle("burn: profiles and responses (dashed: coast window start; dotted: T_min)")
     fig.tight_layout()
     fig.savefig(out / "profiles_responses.png", dpi=110)
+    for ax in axes:
+        ax.set_xlim(0.0, 60.0)
+    axes[2].set_ylim(104.6, 105.3)
+    fig.savefig(out / "profiles_responses_burn.png", dpi=110)
     plt.close(fig)
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for e in rows:
-        ax.plot(e["burn_time"], e["objective"], "o")
-        ax.annotate(e["name"], (e["burn_time"], e["objective"]), fontsize=7)
-    if trade:
-        ax.plot([r["burn_time"] for r in trade], [r["objective"] for r in trade], "k.-",
-                label="optimum under a burn-time cap")
-        ax.legend(fontsize=7)
-    ax.set_xlabel("burn time [s]")
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    by_name = {}
+    for e in rep["shapers"] + trade["shapers"]:
+        by_name.setdefault(e["name"], []).append(e)
+    for name, es in by_name.items():
+        es = sorted(es, key=lambda e: e["burn_time"])
+        bt = [e["burn_time"] for e in es]
+        J = [e["objective"] for e in es]
+        (line,) = ax.plot(bt, J, "o-", label=name, ms=4)
+        for e in es:  # open marker: violates T_min while thrusting
+            if e["min_tension"] < float(sc.min_tension):
+                ax.plot(e["burn_time"], e["objective"], "o", mfc="white",
+                        mec=line.get_color(), ms=7)
+    pts = sorted(trade["optimum"] + [rep["optimum"]], key=lambda e: e["burn_time"])
+    ax.plot([e["burn_time"] for e in pts], [e["objective"] for e in pts], "k*-", ms=9,
+            label="optimum (burn-time caps)")
+    if "robust" in rep:
+        ax.plot(rep["robust"]["burn_time"], rep["robust"]["objective"], "kP", ms=8,
+                label="robust optimum")
+    ax.set_xlabel("burn time (delta-v time) [s]")
     ax.set_ylabel("objective J")
     ax.set_yscale("log")
+    ax.set_xscale("log")
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("objective vs burn time (open: tension < T_min while thrusting)", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "tradeoff.png", dpi=110)
     plt.close(fig)

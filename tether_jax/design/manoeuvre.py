@@ -101,6 +101,7 @@ def _window_fit(t, coast_start):
     return fit, w, jnp.sum(w)
 
 
+@jax.jit
 def closing_speed(t, distance, *, coast_start):
     """``v_c`` [m/s]: minus the slope at ``coast_start`` of the least-squares quadratic
     of the tug-debris distance on the coast window (> 0: the tug closing on the debris)."""
@@ -109,6 +110,7 @@ def closing_speed(t, distance, *, coast_start):
     return -c[1] / (jnp.asarray(t, float)[-1] - coast_start)
 
 
+@jax.jit
 def burn_objective(t, distance, theta, alpha, phi, beta, *, coast_start, stretch_scale,
                    speed_scale, angle_scale=ANGLE_SCALE):
     """The objective ``J`` of the module docstring from save-grid series (NumPy or JAX):
@@ -306,6 +308,7 @@ def sample_statistics(scenario: BurnScenario, profile: ThrustProfile, m3, l3) ->
 # -- the free profile ---------------------------------------------------------------------
 
 
+@eqx.filter_jit
 def free_profile(scenario: BurnScenario, x: Float[Array, " vars"], knots: int) -> ThrustProfile:
     """The free profile of design ``x = (s_0 .. s_{k-1}, u_1 .. u_k)`` (module
     docstring): thrusts ``F_max s`` then 0, segment durations in the ratios ``u``, the
@@ -374,6 +377,11 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float) -> dict:
     return out
 
 
+_SOLVE_ERRORS = (eqx.EquinoxRuntimeError, jax.errors.JaxRuntimeError)
+"""Raised by a value-and-Jacobian call whose solve fails inside the derivative (seen: a
+non-finite implicit derivative of a taut/slack event time for some fuel members)."""
+
+
 @eqx.filter_jit
 def _dx_dz(box: Box, z):
     return jax.jacfwd(box.to_physical)(z)
@@ -410,7 +418,7 @@ def polish(problem, box: Box, x0, multipliers, *, scale: float, penalty: float =
         x = box.to_physical(jnp.asarray(z))
         try:
             ev, jac = evaluate_with_jacobian(problem, x)
-        except (eqx.EquinoxRuntimeError, jax.errors.JaxRuntimeError):
+        except _SOLVE_ERRORS:
             # a failed solve inside the Jacobian (e.g. a degenerate event): reject the point
             return np.inf, np.zeros(z.size), np.full(len(lam), np.inf)
         g, jac = np.asarray(ev.constraints), np.asarray(jac)
@@ -527,9 +535,12 @@ def design_burn(problem: "BurnDesignProblem", box: Box, starts: dict, *, steps: 
     ``learning_rate`` to ``decay * learning_rate`` over ``steps``, then :func:`polish`
     from Adam's best feasible iterate with the final multipliers.
 
+    A start whose Jacobian solve fails counts as infeasible; when a solve fails inside an
+    Adam step (``adam_error``), the polish starts from the start design instead.
+
     Returns:
         ``{"x", "objective", "feasible", "start", "start_objectives", "adam":
-        OptimisationResult, "polish": polish dict, "from_polish"}``.
+        OptimisationResult or None, "adam_error", "polish": polish dict, "from_polish"}``.
     """
     import optax
 
@@ -537,35 +548,48 @@ def design_burn(problem: "BurnDesignProblem", box: Box, starts: dict, *, steps: 
 
     scored = {}
     for name, x in starts.items():
-        ev, _ = evaluate_with_jacobian(problem, jnp.asarray(x, float))
-        scored[name] = (float(ev.objective), float(jnp.max(ev.constraints)), bool(ev.success))
+        try:
+            ev, _ = evaluate_with_jacobian(problem, jnp.asarray(x, float))
+            scored[name] = (float(ev.objective), float(jnp.max(ev.constraints)),
+                            bool(ev.success))
+        except _SOLVE_ERRORS:  # the Jacobian's solve failed there (see polish)
+            scored[name] = (math.inf, math.inf, False)
     ok = {k: v for k, v in scored.items() if v[2] and v[1] <= 0 and math.isfinite(v[0])}
     start = (min(ok, key=lambda k: ok[k][0]) if ok else
              min(scored, key=lambda k: scored[k][1] if scored[k][2] else math.inf))
+    if not scored[start][2]:
+        raise RuntimeError(f"design_burn: every start design failed to solve: {scored}")
     scale = abs(scored[start][0]) or 1.0
     schedule = optax.exponential_decay(learning_rate, steps, decay)
-    res = optimise(problem, box, starts[start], steps=steps, learning_rate=schedule,
-                   objective_scale=scale, callback=callback)
-    lam = res.history["multipliers"][-1]
-    pol = (polish(problem, box, res.x_best, lam, scale=scale, iterations=polish_iterations,
+    try:
+        res, adam_error = optimise(problem, box, starts[start], steps=steps,
+                                   learning_rate=schedule, objective_scale=scale,
+                                   callback=callback), None
+    except _SOLVE_ERRORS as e:  # a failed solve inside an Adam step: polish from the start
+        res, adam_error = None, f"{type(e).__name__}: {str(e).splitlines()[0]}"
+    x_adam = res.x_best if res is not None else np.asarray(starts[start], float)
+    lam = res.history["multipliers"][-1] if res is not None else np.zeros(3)
+    pol = (polish(problem, box, x_adam, lam, scale=scale, iterations=polish_iterations,
                   rounds=polish_rounds) if polish_iterations > 0 else None)
-    adam_J = float(res.history["objective"][res.best_step])
-    use_pol = pol is not None and pol["feasible"] and (not res.feasible or
+    adam_ok = res is not None and res.feasible
+    adam_J = float(res.history["objective"][res.best_step]) if res is not None else math.inf
+    use_pol = pol is not None and pol["feasible"] and (not adam_ok or
                                                       pol["objective_best"] < adam_J)
-    x = pol["x_best"] if use_pol else res.x_best
+    x = pol["x_best"] if use_pol else x_adam
     return {"x": np.asarray(x), "objective": pol["objective_best"] if use_pol else adam_J,
-            "feasible": bool(res.feasible or use_pol), "start": start,
+            "feasible": bool(adam_ok or use_pol), "start": start,
             "start_objectives": {k: v[0] for k, v in scored.items()}, "adam": res,
-            "polish": pol, "from_polish": bool(use_pol)}
+            "adam_error": adam_error, "polish": pol, "from_polish": bool(use_pol)}
 
 
 def _design_record(d: dict) -> dict:
     res, pol = d["adam"], d["polish"]
     out = {"start": d["start"], "start_objectives": d["start_objectives"],
-           "adam_steps": int(len(res.history["objective"])), "step": res.best_step,
-           "adam_best_objective": float(res.history["objective"][res.best_step]),
-           "history_objective": [float(v) for v in res.history["objective"]],
-           "feasible": d["feasible"]}
+           "feasible": d["feasible"], "adam_error": d["adam_error"]}
+    if res is not None:
+        out |= {"adam_steps": int(len(res.history["objective"])), "step": res.best_step,
+                "adam_best_objective": float(res.history["objective"][res.best_step]),
+                "history_objective": [float(v) for v in res.history["objective"]]}
     if pol is not None:
         out["polish"] = {"evaluations": len(pol["history"]), "objective": pol["objective_best"],
                          "used": d["from_polish"], "final_grad_norm": pol["grad_norm"]}
@@ -595,17 +619,25 @@ def star_grid(problem: BurnDesignProblem, box: Box, centre, half_width: float = 
         obj, con, ok = (np.asarray(ev.objective), np.asarray(ev.constraints),
                         np.asarray(ev.success))
     else:
-        evs = [evaluate_with_jacobian(problem, jnp.asarray(x))[0] for x in X]
-        obj = np.array([float(e.objective) for e in evs])
-        con = np.stack([np.asarray(e.constraints) for e in evs])
-        ok = np.array([bool(e.success) for e in evs])
+        obj, con, ok = [], [], []
+        for x in X:
+            try:
+                e = evaluate_with_jacobian(problem, jnp.asarray(x))[0]
+                obj.append(float(e.objective))
+                con.append(np.asarray(e.constraints))
+                ok.append(bool(e.success))
+            except _SOLVE_ERRORS:  # a failed solve inside the Jacobian: a failed member
+                obj.append(np.inf)
+                con.append(np.full(3, np.inf))
+                ok.append(False)
+        obj, con, ok = np.array(obj), np.stack(con), np.array(ok)
     feas = ok & np.all(con <= 0, axis=1) & np.isfinite(obj)
     better = feas[1:] & (obj[1:] < obj[0] - 1e-9 * abs(obj[0]))
     return {"x": X, "objective": obj, "feasible": feas, "centre_objective": float(obj[0]),
             "centre_feasible": bool(feas[0]), "best_neighbour_objective":
             float(np.min(np.where(feas[1:], obj[1:], np.inf))),
             "confirmed": bool(feas[0]) and not bool(np.any(better)), "members": int(len(X)),
-            "vmapped": vmap}
+            "failed_members": int(np.sum(~ok)), "vmapped": vmap}
 
 
 def _entry(scenario, name, profile, stats=None) -> dict:
@@ -652,7 +684,7 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
     :func:`tether_jax.design.optimise`, BFGS :func:`polish`), each re-simulated
     (:func:`evaluate_profile`); with ``robust >= 2`` also the robust optimum over
     ``robust`` fuel members (mass and fill, :func:`fuel_fill_sample` with ``seed``),
-    started from the nominal optimum, and every profile's mean / worst objective over
+    started from the best of the nominal optimum and the start candidates, and every profile's mean / worst objective over
     ``validation_members`` fresh members. ``check``: autodiff vs central differences of
     ``(objective, constraints)`` at the start; ``grid``: :func:`star_grid` around each
     optimum.
@@ -689,12 +721,12 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
         g = star_grid(problem, box, d["x"])
         rep["optimum"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
                                                    "best_neighbour_objective", "confirmed",
-                                                   "vmapped")}
+                                                   "failed_members", "vmapped")}
     if robust >= 2:
         m3, l3 = fuel_fill_sample(robust, key=key)
         rob = BurnDesignProblem(scenario, knots, m3, l3)
         xr0 = np.clip(d["x"], np.asarray(box.lower) + 1e-3, np.asarray(box.upper) - 1e-3)
-        dr = design_burn(rob, box, {"nominal_optimum": xr0}, steps=steps,
+        dr = design_burn(rob, box, {"nominal_optimum": xr0} | starts, steps=steps,
                          learning_rate=learning_rate, polish_iterations=polish_iterations)
         rprof = rob.profile(jnp.asarray(dr["x"]))
         rep["robust"] = _entry(scenario, "robust", rprof, stats(rprof)) | {
@@ -704,7 +736,7 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
             g = star_grid(rob, box, dr["x"])
             rep["robust"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
                                                       "best_neighbour_objective", "confirmed",
-                                                      "vmapped")}
+                                                      "failed_members", "vmapped")}
     rep["modes"] = {"longitudinal": cl["longitudinal"], "swing": cl["swing"]}
     rep["problem"] = {"delta_v": float(scenario.delta_v), "F_max": float(scenario.F_max),
                       "impulse": float(scenario.impulse), "min_tension": float(scenario.min_tension),
