@@ -6,12 +6,13 @@ each target error, the cheapest setting whose final error is <= the target is re
 
     python benchmarks/bench_tow.py [--json] [--batch 1024] [--target 5e-11]
         [--targets 1e-6 1e-8] [--repeats 5] [--cpu-devices N] [--no-heyoka] [--no-scipy]
+        [--no-gradient] [--gradient-reverse]
 
 tether_jax runs :func:`tether_jax.tow.simulate` (the generated lean equations, one array
 state, diffrax Dopri8) for one trajectory, and the same function vmapped over a batch of
 dispersed initial attitudes, the batch axis sharded over every JAX device with
-``shard_map`` (as the sweeps do; on CPU one device unless ``--cpu-devices``; on a GPU
-the batch runs there unchanged). heyoka.py (optional, ``pip install ".[bench]"``)
+``shard_map`` (as the sweeps do; on CPU one XLA host device per core unless
+``--cpu-devices``; on a GPU the batch runs there unchanged). heyoka.py (optional, ``pip install ".[bench]"``)
 integrates the *same* equations: the generated module evaluated on heyoka expressions;
 its batch runs ``taylor_adaptive_batch`` (SIMD width lanes) in an ensemble over threads
 (``--heyoka-threads``, default the CPU count). SciPy DOP853 calls the jitted lean field.
@@ -21,6 +22,13 @@ Printed (medians of warm runs): at ``--target`` ``single_ms``, ``single_ms_min``
 ``steps``, ``rtol``; the same under ``at[<target>]`` for every target; ``heyoka_*`` and
 ``scipy_*`` likewise; the ratios ``ratio_single_ms_over_heyoka`` (time, lower is better)
 and ``ratio_batch_throughput_over_heyoka`` (higher is better), per target too.
+
+Gradient (unless ``--no-gradient``): the tow design problem's objective and constraint
+(:class:`tether_jax.design.TowDesignProblem`, nominal, 3000 s, 301 saves) evaluated
+(``gradient_forward_ms``) and with the optimiser's Jacobian
+(:func:`tether_jax.design.evaluate_with_jacobian`, forward mode: ``gradient_ms``),
+medians of interleaved runs, ``ratio_gradient_over_forward``; ``--gradient-reverse``
+adds ``jax.jacrev`` of the same (``gradient_reverse_ms``; slow to compile).
 """
 
 import argparse
@@ -169,6 +177,46 @@ class Heyoka:
         return np.concatenate([r[0].state.T for r in res])[:n]
 
 
+def _gradient(repeats, reverse):
+    """Cost of the tow design's Jacobian against its forward evaluation (one process)."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from tether_jax.design import _optim, tow
+
+    prob = tow.TowDesignProblem()
+    x = jnp.asarray(tow.tow_start_design())
+
+    def rev(p, x):
+        f = lambda x: (_optim._as_vector(p(x)), p(x))
+        return jax.jacrev(f, has_aux=True)(x)
+
+    fns = {"forward": lambda: _optim.evaluate_design(prob, x),
+           "jacobian": lambda: _optim.evaluate_with_jacobian(prob, x)}
+    if reverse:
+        rj = eqx.filter_jit(rev)
+        fns["reverse"] = lambda: rj(prob, x)
+    out, times = {}, {k: [] for k in fns}
+    for k, fn in fns.items():
+        t = time.perf_counter()
+        jax.block_until_ready(fn())
+        out[f"gradient_{k}_first_call_s"] = time.perf_counter() - t
+    for _ in range(max(5, repeats)):
+        for k, fn in fns.items():
+            t = time.perf_counter()
+            jax.block_until_ready(fn())
+            times[k].append(time.perf_counter() - t)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    out |= {"gradient_forward_ms": 1e3 * med["forward"], "gradient_ms": 1e3 * med["jacobian"],
+            "ratio_gradient_over_forward": med["jacobian"] / med["forward"],
+            "ratio_gradient_over_forward_min": min(times["jacobian"]) / min(times["forward"])}
+    if reverse:
+        out |= {"gradient_reverse_ms": 1e3 * med["reverse"],
+                "ratio_gradient_reverse_over_forward": med["reverse"] / med["forward"]}
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
@@ -177,13 +225,15 @@ def main(argv=None):
     ap.add_argument("--target", type=float, default=5e-11)
     ap.add_argument("--targets", type=float, nargs="*", default=[1e-6, 1e-8])
     ap.add_argument("--model", default="paper")
-    ap.add_argument("--cpu-devices", type=int, default=None,
-                    help="XLA host devices to shard the batch over (default 1)")
+    ap.add_argument("--cpu-devices", type=int, default=os.cpu_count(),
+                    help="XLA host devices to shard the batch over (default: one per core)")
     ap.add_argument("--batch-layout", choices=("scalars", "array"), default="scalars",
                     help="solver state of the vmapped solve (tow.simulate's batched=)")
     ap.add_argument("--heyoka-threads", type=int, default=os.cpu_count())
     ap.add_argument("--no-heyoka", action="store_true")
     ap.add_argument("--no-scipy", action="store_true")
+    ap.add_argument("--no-gradient", action="store_true")
+    ap.add_argument("--gradient-reverse", action="store_true")
     a = ap.parse_args(argv)
 
     import jax
@@ -329,6 +379,9 @@ def main(argv=None):
             d |= {"scipy_rtol": rung["rtol"], "scipy_single_ms": 1e3 * rung["wall_s"],
                   "scipy_final_error": rung["final_error"], "scipy_steps": rung["steps"]}
         out["scipy_ladder"] = sladder
+
+    if not a.no_gradient:
+        out |= _gradient(a.repeats, a.gradient_reverse)
 
     out |= out["at"][f"{a.target:g}"]  # the headline figures at --target
     if a.json:
