@@ -75,10 +75,12 @@ def register(subparsers) -> None:
                         "at tension T0)")
     p.add_argument("--verify-n-max", type=int, default=10,
                    help="deploy: N_max of the N-mass check (0: skip; default 10)")
-    p.add_argument("--model", choices=("two-body", "chain"), default=None,
+    p.add_argument("--model", choices=("two-body", "chain", "spatial"), default=None,
                    help="deploy: the model optimised on: two-body (the default; no drag) or "
                         "chain (the N-mass chain with bead insertion and drag, bending in the "
-                        "objective, compared with the two-body optimum)")
+                        "objective, compared with the two-body optimum); tow: spatial (the "
+                        "spatial tow with an elastic tether, EA = 1e5 N; default: the planar "
+                        "paper model)")
     p.add_argument("--n-max", type=int, default=None,
                    help="deploy --model chain: N_max points of the chain (>= 3; default 10)")
     p.add_argument("--bending-weight", type=finite_float("--bending-weight", 0.0),
@@ -114,7 +116,12 @@ def _validate(args) -> None:
     if args.verify_n_max not in (0,) and args.verify_n_max < 3:
         raise CliError(f"--verify-n-max must be 0 (skip) or >= 3, got {args.verify_n_max}")
     chain = args.model == "chain"
-    for flag, v in (("--model", args.model), ("--n-max", args.n_max),
+    if args.target == "tow" and args.model not in (None, "spatial"):
+        raise CliError(f"optimise tow --model takes spatial only, got {args.model}")
+    if args.target == "deploy" and args.model == "spatial":
+        raise CliError("--model spatial applies to `optimise tow` only")
+    tow_model = ("--model", None) if args.target == "tow" else ("--model", args.model)
+    for flag, v in (tow_model, ("--n-max", args.n_max),
                     ("--bending-weight", args.bending_weight),
                     ("--tension-margin", args.tension_margin),
                     ("--two-body-steps", args.two_body_steps)):
@@ -213,14 +220,15 @@ def run_optimise(args) -> int:
                                 grid_points=args.grid_points,
                                 grid_half_width=args.grid_half_width, check=not args.no_check,
                                 grid_vmap=not args.grid_sequential, keep_runs=True,
-                                callback=callback)
+                                callback=callback, model=args.model or "paper")
         close_progress()
         fine_runs = rep.pop("runs")
         runs = {}
         if args.out and not args.robust:
             runs = fine_runs  # nominal fuel, 10x denser saves: no extra compilation
         elif args.out:
-            prob = design.TowDesignProblem(min_tension=T_min, horizon=args.horizon)
+            prob = design.TowDesignProblem(min_tension=T_min, horizon=args.horizon,
+                                           model=args.model or "paper")
             run = eqx.filter_jit(lambda p, x: p.run(x))
             for name in ("baseline", "optimum"):
                 runs[name] = run(prob, jnp.asarray(rep[name]["x"]))

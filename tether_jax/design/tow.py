@@ -18,6 +18,9 @@ through the conservative :func:`~tether_jax.design._optim.soft_min` of the tensi
 (``g = (T_min - softmin T) / T_min <= 0``). Bounds by the sigmoid reparametrisation of
 :class:`~tether_jax.design.Box`. The robust version averages the objective over a batch
 of fuel masses ``m3`` (``vmap`` inside the loss) and requires the tension on every member.
+``model="spatial"``: the same design on the spatial tow with an elastic tether
+(:func:`tether_jax.tow.simulate_spatial`; the tension is the Kelvin-Voigt tension at the
+tug, located slack gives 0).
 """
 
 import copy
@@ -32,6 +35,7 @@ from jaxtyping import Array, Float
 
 from ..solve import integrate
 from ..tow import TowParams, make_model
+from ..tow.spatial import SpatialTow, TetherLine, simulate_spatial
 from ._optim import Box, Evaluation, evaluate_design, soft_min
 
 TOW_NAMES = ("l1", "F", "ramp_time", "start_fraction")
@@ -39,6 +43,9 @@ TOW_NAMES = ("l1", "F", "ramp_time", "start_fraction")
 
 PAPER_CASE = {"l1": 30.0, "F": 2.0}
 """The paper's simulated case 1 (Table 1 debris): l1 = 30 m, F = 2 N, thrust on at t = 0."""
+
+TOW_DESIGN_MODELS = ("paper", "exact", "spatial")
+"""Models of the tow design objective (:class:`TowDesignProblem`)."""
 
 INITIAL_ANGLES = (0.1, 0.3, 0.0)
 """The paper's initial attitude ``(theta, alpha, phi)`` [rad], at rest."""
@@ -183,8 +190,14 @@ class TowDesignProblem(eqx.Module):
         angles0: initial attitude [rad].
         min_tension: ``T_min`` [N] (> 0).
         softness: soft-min scale [N].
-        horizon: [s]. n_out: save times (static). model: static. rtol, atol, solver:
-            as :func:`tether_jax.integrate` (static).
+        horizon: [s]. n_out: save times (static). model: ``"paper"``, ``"exact"`` or
+            ``"spatial"`` (static): the planar models, or the spatial tow
+            (:func:`tether_jax.tow.simulate_spatial`) with the elastic tether ``line``, in
+            the orbital plane, the tension at the tug of the Kelvin-Voigt law (0 while
+            slack), paper gravity. rtol, atol, solver: as :func:`tether_jax.integrate`
+            (static; the spatial model always uses its own Dopri8 with located switches).
+        line: :class:`~tether_jax.tow.TetherLine` of the spatial model (``None`` for the
+            planar ones; default ``TetherLine(EA=1e5)``, no damping).
         adjoint: how the planar solve is differentiated (static): ``"reverse"`` (default;
             ``jax.grad``/``jacrev``, diffrax's recursive checkpointing) or ``"forward"``
             (``jax.jvp``/``jacfwd`` only, diffrax's ``ForwardMode``). The optimiser's
@@ -204,13 +217,14 @@ class TowDesignProblem(eqx.Module):
     rtol: float = eqx.field(static=True)
     atol: float = eqx.field(static=True)
     solver: str = eqx.field(static=True)
+    line: TetherLine | None = None
     adjoint: str = eqx.field(static=True, default="reverse")
 
     def __init__(self, params: TowParams | None = None, *, fuel_masses=None,
                  angles0=INITIAL_ANGLES, min_tension: float = 0.5, softness: float | None = None,
                  horizon: float = 3000.0, n_out: int = 301, model: str = "paper",
                  rtol: float = 1e-9, atol: float = 1e-10, solver: str = "dopri8",
-                 adjoint: str = "reverse"):
+                 line: TetherLine | None = None, adjoint: str = "reverse"):
         self.params = TowParams() if params is None else params
         fm = self.params.m3 if fuel_masses is None else fuel_masses
         self.fuel_masses = jnp.atleast_1d(jnp.asarray(fm, float))
@@ -227,19 +241,26 @@ class TowDesignProblem(eqx.Module):
         self.min_tension = jnp.asarray(float(min_tension))
         self.softness = jnp.asarray(0.02 * min_tension if softness is None else float(softness))
         self.horizon = jnp.asarray(float(horizon))
-        if model not in ("paper", "exact"):
-            raise ValueError(f"`model` must be 'paper' or 'exact', got {model!r}.")
+        if model not in TOW_DESIGN_MODELS:
+            raise ValueError(f"`model` must be one of {list(TOW_DESIGN_MODELS)}, got {model!r}.")
+        if line is not None and model != "spatial":
+            raise ValueError("`line` (the elastic tether) applies to model='spatial' only.")
         self.n_out, self.model, self.rtol, self.atol = n_out, model, rtol, atol
         self.solver = solver
         if adjoint not in ("reverse", "forward"):
             raise ValueError(f"`adjoint` must be 'reverse' or 'forward', got {adjoint!r}.")
         self.adjoint = adjoint
+        if model == "spatial" and line is None:
+            line = TetherLine(EA=1e5, tether_damping=0.0)
+        self.line = line
 
     def run(self, x: Float[Array, " 4"], m3=None) -> TowRun:
         """The trajectory of design ``x`` with fuel mass ``m3`` (default the first)."""
         m3 = self.fuel_masses[0] if m3 is None else m3
         p = eqx.tree_at(lambda p: (p.l1, p.m3), self.params, (x[0], jnp.asarray(m3, float)))
         ramp = ThrustRamp(x[1], x[2], x[3])
+        if self.model == "spatial":
+            return self._run_spatial(p, ramp)
         ts = jnp.linspace(0.0, 1.0, self.n_out) * self.horizon
         tow = RampedTow(p, ramp, self.model)
         sol = integrate(tow.vector_field, (self.angles0, jnp.zeros(3)), ts, rtol=self.rtol,
@@ -248,6 +269,19 @@ class TowDesignProblem(eqx.Module):
         q, qd = sol.ys
         tension = jax.vmap(tow.tension)(sol.ts, q, qd)
         return TowRun(sol.ts, q, qd, jax.vmap(ramp)(sol.ts), tension, sol.success)
+
+    def _run_spatial(self, p: TowParams, ramp: ThrustRamp) -> TowRun:
+        """The spatial tow, elastic tether, from ``angles0`` in the plane at rest
+        (pre-stretched by the rigid tension of ``F(0)``), thrust ``ramp(t)``."""
+        a0 = jnp.concatenate([self.angles0, jnp.zeros(2)])
+        res = simulate_spatial(p, a0, line=self.line, tether="elastic", thrust_profile=ramp,
+                               t_end=self.horizon, n_out=self.n_out, rtol=self.rtol,
+                               atol=self.atol)
+        tow = SpatialTow(p, self.line, "elastic", thrust_profile=ramp)
+        qd = jax.vmap(lambda x, xd: jax.jvp(lambda y: tow.angles(y)[:3], (x,), (xd,))[1])(
+            res.x, res.xd)
+        return TowRun(res.ts, res.angles[:, :3], qd, jax.vmap(ramp)(res.ts), res.tension,
+                      res.success)
 
     def forward_mode(self) -> "TowDesignProblem | None":
         """This problem with ``adjoint="forward"`` (``None`` for the spatial model, whose
@@ -306,6 +340,7 @@ def tow_report(
     grid_vmap: bool = True,
     keep_runs: bool = False,
     callback=None,
+    model: str = "paper",
 ) -> dict:
     """Optimise the tow design and record everything (see :func:`design_report`).
 
@@ -320,6 +355,8 @@ def tow_report(
     (default: one vmapped program; ``False``: one by one, no extra compilation).
     ``keep_runs``: also return ``"runs"``, ``{"baseline": TowRun, "optimum": TowRun}`` of
     the first fuel member on the fine grid (not JSON-able; pop it before writing).
+    ``model``: ``"paper"`` (default), ``"exact"`` or ``"spatial"`` (elastic tether,
+    ``TetherLine(EA=1e5)``), see :class:`TowDesignProblem`.
 
     Returns:
         a dict (NumPy arrays, JSON-able except ``"runs"``) with the problem settings under
@@ -334,13 +371,13 @@ def tow_report(
     key = jr.key(seed)
     fuel = None if fuel_members == 0 else fuel_sample(fuel_members, key=key)
     problem = TowDesignProblem(fuel_masses=fuel, min_tension=min_tension, horizon=horizon,
-                               n_out=n_out)
+                               n_out=n_out, model=model)
     rep = design_report(problem, box, x0, paper_tow_design(), steps=steps,
                         learning_rate=learning_rate, grid_points=grid_points,
                         grid_half_width=grid_half_width, check=check, grid_vmap=grid_vmap,
                         callback=callback)
     fine = TowDesignProblem(fuel_masses=problem.fuel_masses, min_tension=min_tension,
-                            horizon=horizon, n_out=10 * (n_out - 1) + 1)
+                            horizon=horizon, n_out=10 * (n_out - 1) + 1, model=model)
     rep["fine_check"], runs = {}, {}
     for name in ("baseline", "optimum"):
         r = _batch_runs(fine, jnp.asarray(rep[name]["x"]))
@@ -361,21 +398,22 @@ def tow_report(
         designs = {n: rep[n]["x"] for n in ("baseline", "start", "optimum")} | dict(compare or {})
         for name, x in designs.items():
             rep["validation"][name] = fuel_statistics(x, val, min_tension=min_tension,
-                                                      horizon=horizon, n_out=n_out)
+                                                      horizon=horizon, n_out=n_out, model=model)
     return rep
 
 
 def fuel_statistics(x, fuel_masses, *, min_tension: float = 0.5, horizon: float = 3000.0,
-                    n_out: int = 301) -> dict[str, float]:
+                    n_out: int = 301, model: str = "paper") -> dict[str, float]:
     """Design ``x`` over a set of fuel masses: mean and worst objective, worst minimum
     tension [N] on the save grid, the fraction of members with tension below
     ``min_tension``, and the nominal (``m3 = 500`` kg) objective."""
     prob = TowDesignProblem(fuel_masses=fuel_masses, min_tension=min_tension, horizon=horizon,
-                            n_out=n_out)
+                            n_out=n_out, model=model)
     r = _batch_runs(prob, jnp.asarray(x, float))
     obj = np.asarray(jax.vmap(oscillation_measure)(r.ts, r.q))
     tmin = np.asarray(jnp.min(r.tension, axis=1))
-    nominal = TowDesignProblem(min_tension=min_tension, horizon=horizon, n_out=n_out)
+    nominal = TowDesignProblem(min_tension=min_tension, horizon=horizon, n_out=n_out,
+                               model=model)
     return {"mean_objective": float(np.mean(obj)), "worst_objective": float(np.max(obj)),
             "worst_min_tension": float(np.min(tmin)),
             "fraction_below_min_tension": float(np.mean(tmin < min_tension)),

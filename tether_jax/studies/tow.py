@@ -129,12 +129,25 @@ def _summarise_spatial(params, p: Mapping[str, Any], o: Mapping[str, Any]) -> di
 
 
 def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
-    from ..tow import TowParams, critical_length, simulate
+    from ..tow import TowParams, critical_length
     from ..tow.params import PARAM_NAMES
 
     params = TowParams(**{k: jnp.asarray(p[k], float) for k in PARAM_NAMES})
     if o["variant"] == "spatial":
-        return _summarise_spatial(params, p, o)
+        out = _summarise_spatial(params, p, o)
+    else:
+        out = _summarise_planar(params, p, o)
+    if o["critical_length"]:
+        circular = o["variant"] if o["variant"] in ("paper", "exact") else "paper"
+        lstar = critical_length(params, circular)
+        out["l1_critical"] = lstar
+        out["beyond_critical"] = params.l1 > lstar
+    return out
+
+
+def _summarise_planar(params, p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
+    from ..tow import simulate
+
     angles0 = jnp.stack([jnp.asarray(p[k], float) for k in ("theta0", "alpha0", "phi0")])
     rates0 = jnp.stack(
         [jnp.asarray(p[k], float) for k in ("theta_rate0", "alpha_rate0", "phi_rate0")]
@@ -154,13 +167,7 @@ def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
         batched=True,  # the sweep vmaps this function: the state layout XLA vectorises
         thrust_profile=_thrust_profile(p, o),
     )
-    out = tow_summaries(res, params)
-    if o["critical_length"]:
-        circular = o["variant"] if o["variant"] in ("paper", "exact") else "paper"
-        lstar = critical_length(params, circular)
-        out["l1_critical"] = lstar
-        out["beyond_critical"] = params.l1 > lstar
-    return out
+    return tow_summaries(res, params)
 
 
 def _check(p: Mapping[str, Any]) -> None:
@@ -211,7 +218,9 @@ def tow_model() -> SweepModel:
             "atol": Option(1e-10, float, "absolute tolerance", lo=0.0, lo_open=True),
             "solver": Option("dopri8", str, "diffrax solver", choices=tuple(sorted(SOLVERS))),
             "max_steps": Option(100_000, int, "step budget; exceeding it fails the member", lo=1),
-            "critical_length": Option(False, bool, "also compute l1* and l1 > l1*"),
+            "critical_length": Option(
+                False, bool, "also compute l1* and l1 > l1* (paper gravity for spatial)"
+            ),
             "thrust_profile": Option(
                 None, dict, "thrust F(t): a table {t = [s...], F = [N...]} (piecewise linear, "
                 "the last value held) replacing F, scaled by thrust_scale and "

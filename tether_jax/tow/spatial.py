@@ -49,7 +49,6 @@ import numpy as np
 import optimistix as optx
 from jaxtyping import Array, Bool, Float, Int
 
-from .. import lagrangian as lg
 from .._config import require_x64
 from .._validation import format_range
 from .models import _tidal_f
@@ -387,7 +386,10 @@ class SpatialTow(eqx.Module):
         Conserved for a constant thrust along ``+x0`` without tether damping, through
         slack and snap. Equal to the planar models' energy for planar motion.
         """
-        h = lg.energy(self.lagrangian, x, xd)
+        # x'.dL/dx' = d/ds L(x, s x') at s = 1 (forward mode: the same value as
+        # lagrangian.energy's gradient, at about half its compile time)
+        L0, xd_dL = jax.jvp(lambda s: self.lagrangian(x, s * xd), (1.0,), (1.0,))
+        h = xd_dL - L0
         if self.n_segments:
             s, _ = self.stretch(x, xd)
             h += 0.5 * self.line.EA / self.rest_length() * jnp.sum(jnp.maximum(s, 0.0) ** 2)
@@ -554,16 +556,22 @@ def _monitor(model, t, y, mode):
 
 
 @eqx.filter_jit
-def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, throw):
+def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments):
     t_end = ts[-1]
     n_seg = model.n_segments
     ctrl = dfx.PIDController(rtol=rtol, atol=atol)
     term = dfx.ODETerm(model.vector_field)
     if n_seg:
         # one condition for all segments: the smallest mode-signed switching function;
-        # it crosses zero downward when any segment changes between taut and slack
+        # it crosses zero downward when any segment changes between taut and slack.
+        # Bisection on the step's dense output: with damping, g has a kink where the
+        # stretch rate changes sign, on which Newton's method can cycle (it did: EA = 1e4,
+        # c = 1000 N s, started slack, failed at t = 96.9 s); it stops when the bracket is
+        # below 1e-9 s and |g| below 1e-9 N. flip=True: the condition decreases through the
+        # root (and, in members of a vmapped batch where no event fired, diffrax hands the
+        # root finder t_next - t, which has no sign change: no bracket check)
         cond = lambda t, y, args, **kw: jnp.min((2.0 * args - 1.0) * model.switching(*y))
-        event = dfx.Event(cond, optx.Newton(rtol=1e-10, atol=1e-10), direction=False)
+        event = dfx.Event(cond, optx.Bisection(rtol=1e-14, atol=1e-9, flip=True), direction=False)
     else:
         event = None
 
@@ -579,7 +587,7 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, throw):
         )
         sol = dfx.diffeqsolve(
             term, dfx.Dopri8(), t0, t_end, None, y, args=mode, saveat=saveat,
-            stepsize_controller=ctrl, max_steps=max_steps, throw=throw, event=event,
+            stepsize_controller=ctrl, max_steps=max_steps, throw=False, event=event,
         )
         t1 = sol.ts[1][0]
         y1 = jax.tree.map(lambda a: a[0], sol.ys[1])
@@ -706,7 +714,9 @@ def simulate_spatial(
         rtol, atol: error control (Dopri8).
         max_steps: step budget per segment; max_segments: budget of segments between
             taut/slack switches (static). Running out of either gives ``success=False``.
-        throw: raise on solver failure.
+        throw: raise when the run does not reach ``t_end`` (``success=False``: segment or
+            step budget, step-size failure): a ``RuntimeError`` naming the budget, or, when
+            traced (inside ``jit``/``vmap``/``grad``), an :func:`equinox.error_if` error.
 
     Returns:
         :class:`SpatialTowResult`.
@@ -731,20 +741,44 @@ def simulate_spatial(
         raise ValueError("`rates0` must have shape (4,): (theta', alpha', phi', beta').")
     model = SpatialTow(params, TetherLine() if line is None else line, tether, gravity,
                        thrust_along_tether, thrust_profile)
+    # strong float64 leaves: parameters built from Python floats (weakly typed) and from
+    # arrays share one compiled program
+    model = jax.tree.map(lambda a: jnp.asarray(a, float) if eqx.is_inexact_array(a) else a,
+                         model)
     stretch0 = jnp.asarray(jnp.nan if stretch0 is None else stretch0, float)  # NaN: default
-    return _run(model, angles0, rates0, stretch0,
-                jnp.asarray(t_end, float), n_out, rtol, atol, max_steps,
-                max_segments if model.n_segments else 1, throw)
+    # t_end and the tolerances are traced and `throw` is checked on the result, so new
+    # values of any of them reuse the compiled program
+    max_segments = max_segments if model.n_segments else 1
+    res = _run(model, angles0, rates0, stretch0, jnp.asarray(t_end, float), n_out,
+               jnp.asarray(rtol, float), jnp.asarray(atol, float), max_steps, max_segments)
+    if not throw:
+        return res
+    what = ("simulate_spatial did not reach t_end (segment budget max_segments, step budget "
+            "max_steps, or a step-size failure)")
+    try:
+        ok = bool(res.success)
+    except jax.errors.ConcretizationTypeError:  # traced (inside jit/vmap/grad)
+        return eqx.error_if(res, ~res.success, what)
+    if not ok:
+        n, end = int(res.num_segments), float(np.nanmax(np.asarray(res.segment_end)))
+        if n >= max_segments:
+            why = (f"the segment budget max_segments = {max_segments} (taut/slack switches) "
+                   f"ran out at t = {end:g} s")
+        else:
+            why = (f"the solver stopped at t = {end:g} s (step budget max_steps = {max_steps} "
+                   f"per segment, or a step-size failure)")
+        raise RuntimeError(f"simulate_spatial did not reach t_end = {float(t_end):g} s: {why}.")
+    return res
 
 
 @eqx.filter_jit
-def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, max_segments, throw):
+def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, max_segments):
     ts = jnp.linspace(0.0, t_end, n_out)
     y0 = model.initial_state(angles0, rates0, stretch0)
     n_seg = model.n_segments
     mode0 = (model.switching(*y0) > 0).astype(float) if n_seg else jnp.ones(0)
     rec, xs, xds, modes, success, nsteps = _simulate(
-        model, y0, mode0, ts, rtol, atol, max_steps, max_segments, throw
+        model, y0, mode0, ts, rtol, atol, max_steps, max_segments
     )
     t0s, t1s, taut, segT, segTt, segd, segdt, tcs = rec
     slack_t = jnp.min(tcs)
@@ -760,9 +794,9 @@ def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, 
     jac = jax.vmap(model.jacobi)(ts, xs, xds)
     drift = jnp.max(jnp.abs(jax.vmap(model.constraints)(xs)))
     # located between step ends within each segment; the save grid adds t = 0 and the
-    # segments' first steps
-    Tm = jnp.concatenate([jnp.where(jnp.isfinite(segT), segT, -jnp.inf), tension])
-    dm = jnp.concatenate([jnp.where(jnp.isfinite(segd), segd, jnp.inf), dist])
+    # segments' first steps (save times past a failure are NaN: left out)
+    Tm, dm = jnp.concatenate([segT, tension]), jnp.concatenate([segd, dist])
+    Tm, dm = jnp.where(jnp.isfinite(Tm), Tm, -jnp.inf), jnp.where(jnp.isfinite(dm), dm, jnp.inf)
     segTt, segdt = jnp.concatenate([segTt, ts]), jnp.concatenate([segdt, ts])
     iT, idd = jnp.argmax(Tm), jnp.argmin(dm)
     slack = jnp.isfinite(slack_t)

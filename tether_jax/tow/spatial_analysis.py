@@ -107,14 +107,19 @@ def spatial_linearise(model: SpatialTow) -> SpatialLinearisation:
     xi0 = sol.value
     # d'Alembert's equations J^T (M (J xi'' + J' xi') - f(x, J xi')) = 0 linearised at
     # rest: A = J^T M J, G = -J^T (df/dx') J, B = -d(J^T f)/dxi
+    # (one trace of the equations per matrix pair: M with df/dx', B with the residual)
     x0 = x_of(xi0)
     Jc = jax.jacfwd(x_of)(xi0)
-    M = model.equations(0.0, x0, zx, mode)[0]
-    dfdv = jax.jacfwd(lambda v: model.equations(0.0, x0, v, mode)[1])(zx)
+
+    def f_and_M(v):
+        M, f = model.equations(0.0, x0, v, mode)
+        return f, M
+
+    dfdv, M = jax.jacfwd(f_and_M, has_aux=True)(zx)
     A = Jc.T @ M @ Jc
     G = -Jc.T @ dfdv @ Jc
-    B = -jax.jacfwd(rest_force)(xi0)
-    f = lambda xi, _: rest_force(xi)
+    r0, lin = jax.linearize(rest_force, xi0)
+    B = -jax.vmap(lin, out_axes=1)(jnp.eye(n))
     Ainv = jnp.linalg.inv(A)
     S = jnp.block([[jnp.zeros((n, n)), jnp.eye(n)], [-Ainv @ B, -Ainv @ G]])
     s, V = jnp.linalg.eig(S)
@@ -128,7 +133,7 @@ def spatial_linearise(model: SpatialTow) -> SpatialLinearisation:
     grp = _groups(model, n)
     sums = jnp.stack([jnp.sum(share[grp == k], axis=0) for k in range(5)], axis=-1)
     shares = jnp.stack([sums[:, 0], sums[:, 1], sums[:, 2], sums[:, 3] + sums[:, 4]], -1)
-    res = jnp.max(jnp.abs(f(xi0, None)))
+    res = jnp.max(jnp.abs(r0))
     return SpatialLinearisation(xi0, A, G, B, jnp.real(w2[keep]), shares, res)
 
 
