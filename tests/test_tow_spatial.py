@@ -303,7 +303,7 @@ def test_simulate_vmaps_elastic_through_slack():
     run = lambda s: simulate_spatial(CASE1, [0.1, 0.3, 0.0, 0.05, 0.0], line=line,
                                      tether="elastic", stretch0=s, t_end=100.0, n_out=N_OUT,
                                      rtol=1e-12, atol=1e-13)
-    batch = jax.vmap(run)(jnp.array([0.0, -0.5]))
+    batch = jax.vmap(run)(jnp.array([jnp.nan, -0.5]))  # NaN: the default pre-stretch
     one = run(-0.5)
     assert np.allclose(batch.angles[1], one.angles, atol=1e-10)
     assert np.isclose(batch.max_tension[1], one.max_tension, rtol=1e-9)
