@@ -124,8 +124,8 @@ def evaluate_with_jacobian(evaluate, x: Float[Array, " vars"]):
     By ``jax.jacrev``, or by ``jax.jacfwd`` when ``evaluate`` offers a forward-mode twin:
     a method ``forward_mode()`` returning the same problem with a solve that supports
     ``jax.jvp`` (or ``None`` when it has none). With a few design variables forward mode
-    is the cheaper one (the tow design, 4 variables: about 2-4x its forward solve against
-    8-13x by ``jacrev``; docs/performance.md)."""
+    is the cheaper one (the tow design, 4 variables: 7.6x its forward evaluation against
+    9.8x by ``jacrev`` in one run, and half the compile time; docs/performance.md)."""
     twin = getattr(evaluate, "forward_mode", None)
     twin = twin() if callable(twin) else None
     problem = evaluate if twin is None else twin

@@ -203,7 +203,8 @@ class TowDesignProblem(eqx.Module):
             (``jax.jvp``/``jacfwd`` only, diffrax's ``ForwardMode``). The optimiser's
             Jacobian (:func:`~tether_jax.design.evaluate_with_jacobian`) uses the forward
             twin (:meth:`forward_mode`) whatever this is: with 4 design variables it
-            costs ~2-4x a forward solve, reverse mode 8-13x (docs/performance.md).
+            cost 7.6x a forward evaluation in one run, reverse mode 9.8x
+            (docs/performance.md).
     """
 
     params: TowParams
