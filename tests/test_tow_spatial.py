@@ -297,17 +297,20 @@ def test_vector_field_grad_matches_central_difference():
 
 @pytest.mark.slow
 def test_simulate_vmaps_elastic_through_slack():
-    """vmap through the event-located segments (the default run vmaps the rigid tether
-    in the sweep test)."""
+    """vmap through the event-located segments (the slow sweep test vmaps the rigid
+    tether); ``throw=True`` traced: an ``error_if`` that passes when every member succeeds."""
     line = TetherLine(EA=1e4)
-    run = lambda s: simulate_spatial(CASE1, [0.1, 0.3, 0.0, 0.05, 0.0], line=line,
-                                     tether="elastic", stretch0=s, t_end=100.0, n_out=N_OUT,
-                                     rtol=1e-12, atol=1e-13)
-    batch = jax.vmap(run)(jnp.array([jnp.nan, -0.5]))  # NaN: the default pre-stretch
+    run = lambda s, t_end=100.0: simulate_spatial(
+        CASE1, [0.1, 0.3, 0.0, 0.05, 0.0], line=line, tether="elastic", stretch0=s,
+        t_end=t_end, n_out=N_OUT, rtol=1e-12, atol=1e-13, throw=True)
+    stretch0 = jnp.array([jnp.nan, -0.5])  # NaN: the default pre-stretch
+    batch = jax.vmap(run)(stretch0)
     one = run(-0.5)
     assert np.allclose(batch.angles[1], one.angles, atol=1e-10)
     assert np.isclose(batch.max_tension[1], one.max_tension, rtol=1e-9)
     assert int(batch.num_segments[1]) == int(one.num_segments) and not bool(batch.slack[0])
+    with pytest.raises(Exception, match="did not reach t_end"):  # 64 switches before 1000 s
+        jax.block_until_ready(jax.vmap(lambda s: run(s, 1000.0))(stretch0))
 
 
 def test_frequencies_rigid_in_plane_equal_planar():
