@@ -295,14 +295,29 @@ def fuel_fill_sample(num: int, *, key, m3=(10.0, 1000.0), l3=(0.5, 1.5)) -> tupl
 
 
 def sample_statistics(scenario: BurnScenario, profile: ThrustProfile, m3, l3) -> dict:
-    """Mean and worst objective, worst min tension, worst min distance over a fuel sample
-    (one vmapped program)."""
+    """Mean and worst objective, worst min tension, worst min distance over the members of
+    a fuel sample whose run succeeded, and the number that failed (one vmapped program,
+    then each failed member once more with the single-run program of
+    :func:`evaluate_profile`)."""
     out = _profile_metrics_batch(scenario, pad_profile(profile), jnp.asarray(m3), jnp.asarray(l3))
-    J = np.asarray(out["objective"])
-    return {"mean": float(np.mean(J)), "worst": float(np.max(J)),
-            "worst_min_tension": float(np.min(out["min_tension"])),
-            "worst_min_tug_debris_distance": float(np.min(out["min_tug_debris_distance"])),
-            "all_success": bool(np.all(out["success"]))}
+    out = {k: np.array(v) for k, v in out.items()}
+    ok = out["success"] & np.isfinite(out["objective"])
+    retried = 0
+    for i in np.flatnonzero(~ok):  # seen: a member failing in the batch, not alone
+        m = evaluate_profile(scenario, profile, float(np.asarray(m3)[i]), float(np.asarray(l3)[i]))
+        if m["success"] and math.isfinite(m["objective"]):
+            retried += 1
+            ok[i] = True
+            for k in ("objective", "min_tension", "min_tug_debris_distance"):
+                out[k][i] = m[k]
+    J = out["objective"][ok]
+    nan = float("nan")
+    return {"mean": float(np.mean(J)) if J.size else nan,
+            "worst": float(np.max(J)) if J.size else nan,
+            "worst_min_tension": float(np.min(out["min_tension"][ok])) if J.size else nan,
+            "worst_min_tug_debris_distance":
+                float(np.min(out["min_tug_debris_distance"][ok])) if J.size else nan,
+            "failed": int(np.sum(~ok)), "retried_alone": retried, "all_success": bool(np.all(ok))}
 
 
 # -- the free profile ---------------------------------------------------------------------
@@ -347,6 +362,10 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float) -> dict:
     - ``slow_ramp_down``: the same with the ramp down over three periods;
     - ``full_thrust``: ``0.98 F_max`` throughout, the shortest ramp down (the shortest
       burns).
+
+    (Ramps at a quarter of the thrust, an 80-90 s burn, lead to a lower objective, but the
+    forward simulation of that optimum fails where its value-and-Jacobian program does
+    not: ``docs/design.md``.)
 
     Segment ratios outside ``[0.2, 5]`` are clipped (the burn then differs from the
     intended ramps but keeps ``delta_v``).
@@ -650,6 +669,8 @@ def _entry(scenario, name, profile, stats=None) -> dict:
         e["fresh_sample_mean"], e["fresh_sample_worst"] = stats["mean"], stats["worst"]
         e["fresh_sample_worst_min_tension"] = stats["worst_min_tension"]
         e["fresh_sample_worst_min_tug_debris_distance"] = stats["worst_min_tug_debris_distance"]
+        e["fresh_sample_failed"] = stats["failed"]
+        e["fresh_sample_retried_alone"] = stats["retried_alone"]
     return e
 
 
