@@ -178,7 +178,7 @@ def _figures(out, sc, rows, trade, rep):
         for e in es:  # open marker: violates T_min while thrusting
             if e["min_tension"] < float(sc.min_tension):
                 ax.plot(e["burn_time"], e["objective"], "o", mfc="white",
-                        mec=line.get_color(), ms=7)
+                        mec=line.get_color(), color=line.get_color(), ms=7)
     pts = sorted(trade["optimum"] + [rep["optimum"]], key=lambda e: e["burn_time"])
     ax.plot([e["burn_time"] for e in pts], [e["objective"] for e in pts], "k*-", ms=9,
             label="optimum (burn-time caps)")
