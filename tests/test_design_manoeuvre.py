@@ -84,17 +84,17 @@ def test_speed_scale_is_the_tug_spring_frequency():
 
 def test_start_candidates_inside_box_and_exact_delta_v():
     sc = mn.BurnScenario(delta_v=0.05, F_max=10.0)
-    box = mn.free_box(4)
+    box = mn.free_box(3)
     lo, hi = np.asarray(box.lower), np.asarray(box.upper)
-    c = mn.start_candidates(sc, 4, period=8.64)
+    c = mn.start_candidates(sc, 3, period=8.64)
     assert set(c) == {"trapezoid", "period_ramps", "slow_ramp_down", "full_thrust"}
     for x in c.values():
         assert np.all(x > lo) and np.all(x < hi)
-        p = mn.free_profile(sc, jnp.asarray(x), 4)
+        p = mn.free_profile(sc, jnp.asarray(x), 3)
         assert math.isclose(float(p.impulse(1e5)), float(sc.impulse), rel_tol=1e-12)
-    p = mn.free_profile(sc, jnp.asarray(c["period_ramps"]), 4)
+    p = mn.free_profile(sc, jnp.asarray(c["period_ramps"]), 3)
     assert float(p.t[1]) == pytest.approx(8.64, rel=1e-9)  # ramp up over one period
-    assert float(p.t[4] - p.t[3]) == pytest.approx(8.64, rel=1e-9)
+    assert float(p.t[3] - p.t[2]) == pytest.approx(8.64, rel=1e-9)
 
 
 class _Quadratic(eqx.Module):
@@ -131,26 +131,18 @@ def test_star_grid_verdict_on_an_analytic_problem():
 def test_tension_constraint_covers_the_reported_min_tension():
     """The constraint's soft minimum weighs every thrusting save (F >= 2 T_min) fully, so
     it never exceeds the reported min_tension; saves well below the threshold drop out."""
-    from types import SimpleNamespace
-    sc = mn.BurnScenario(F_max=10.0, min_tension=0.5, coast_start=30.0, t_end=40.0, n_out=41)
+    sc = mn.BurnScenario(F_max=10.0, min_tension=0.5)
     prof = ThrustProfile([0.0, 10.0, 20.0], [10.0, 10.0, 0.0])
     ts = jnp.linspace(0.0, 40.0, 41)
-    F = prof(ts)
-
-    @eqx.filter_jit
-    def metrics(T):
-        res = SimpleNamespace(ts=ts, angles=jnp.zeros((41, 5)), tension=T,
-                              tug_debris_distance=100.0 + 0.0 * ts, min_distance=100.0,
-                              success=jnp.asarray(True))
-        return sc.metrics(prof, res)
-
-    T = jnp.asarray(0.9 * np.asarray(F) + np.random.default_rng(0).uniform(0.0, 1.0, 41))
-    m = metrics(T.at[18].set(0.05))  # F(18 s) = 2 N: thrusting, counted
-    assert float(m["min_tension"]) == pytest.approx(0.05)
-    assert float(m["soft_min_tension"]) <= float(m["min_tension"]) + 1e-12
-    assert float(m["soft_min_tension"]) > 0.05 - 0.01 * math.log(41)
-    m = metrics(T.at[18].set(5.0).at[20].set(0.0))  # F(20 s) = 0: not thrusting
-    assert float(m["soft_min_tension"]) > 0.5
+    T = 0.9 * np.asarray(prof(ts)) + np.random.default_rng(0).uniform(0.0, 1.0, 41)
+    T[18] = 0.05  # F(18 s) = 2 N: thrusting, counted
+    tt = eqx.filter_jit(lambda T: sc.thrusting_tension(prof, ts, T))
+    hard, soft = tt(jnp.asarray(T))
+    assert float(hard) == pytest.approx(0.05)
+    assert float(hard) - 0.01 * math.log(41) < float(soft) <= float(hard) + 1e-12
+    T[18], T[20] = 5.0, 0.0  # F(20 s) = 0: not thrusting
+    _, soft = tt(jnp.asarray(T))
+    assert float(soft) > 0.5
 
 
 @pytest.fixture(scope="module")

@@ -228,6 +228,16 @@ class BurnScenario(eqx.Module):
         """Save times at which the tug thrusts (``F >= 2 T_min``)."""
         return profile(ts) >= 2.0 * self.min_tension
 
+    def thrusting_tension(self, profile: ThrustProfile, ts, tension):
+        """``(min_tension, soft)``: the smallest ``tension`` [N] at the saves ``ts`` where
+        the tug thrusts, and the constraint's soft minimum over every save, each weighted
+        in by a C1 smooth step of ``F(t)`` from 0 at ``1.8 T_min`` to 1 at ``2 T_min``
+        (continuous in the knots, unlike the mask; never above ``min_tension``)."""
+        T_on = jnp.where(self.thrusting(profile, ts), tension, jnp.inf)
+        u = jnp.clip((profile(ts) - 1.8 * self.min_tension) / (0.2 * self.min_tension), 0.0, 1.0)
+        T_soft = tension + (1.0 - u * u * (3.0 - 2.0 * u)) * self.F_max
+        return jnp.min(T_on), soft_min(T_soft, 0.02 * self.min_tension)
+
     def metrics(self, profile: ThrustProfile, res) -> dict:
         """Objective, min tension while thrusting, closing speed, located min distance,
         the coast window's soft minimum of the distance, of one run."""
@@ -236,19 +246,14 @@ class BurnScenario(eqx.Module):
         J = burn_objective(ts, res.tug_debris_distance, a[:, 0], a[:, 1], a[:, 2], a[:, 3],
                            coast_start=self.coast_start, stretch_scale=self.stretch_scale,
                            speed_scale=self.speed_scale)
-        on = self.thrusting(profile, ts)
-        T_on = jnp.where(on, res.tension, jnp.inf)
-        # the constraint's version: every save weighted in by a C1 smooth step of F(t) that
-        # reaches 1 at the threshold 2 T_min (continuous in the knots, unlike the mask)
-        u = jnp.clip((profile(ts) - 1.8 * self.min_tension) / (0.2 * self.min_tension), 0.0, 1.0)
-        T_soft = res.tension + (1.0 - u * u * (3.0 - 2.0 * u)) * self.F_max
+        T_min, T_soft = self.thrusting_tension(profile, ts, res.tension)
         coast = ts >= self.coast_start * (1.0 - 1e-12)
         D_coast = jnp.where(coast, res.tug_debris_distance, jnp.inf)
-        return {"objective": J, "min_tension": jnp.min(T_on),
+        return {"objective": J, "min_tension": T_min,
                 "closing_speed": closing_speed(ts, res.tug_debris_distance,
                                                coast_start=self.coast_start),
                 "min_tug_debris_distance": res.min_distance,
-                "soft_min_tension": soft_min(T_soft, 0.02 * self.min_tension),
+                "soft_min_tension": T_soft,
                 "soft_min_coast_distance": soft_min(D_coast, 0.01 * self.min_distance),
                 "success": res.success}
 
