@@ -12,7 +12,7 @@ report of ``tether-jax optimise tow --manoeuvre burn --compare-shapers --json``)
 
     python experiments/design_manoeuvre.py [--out out/design_manoeuvre] [--delta-v 0.05]
         [--steps 60] [--polish 12] [--robust 3] [--validation 6] [--knots 4]
-        [--caps 1.05,1.3] [--levels 0.5,0.25]
+        [--caps 1.05,1.3,2,4] [--levels 0.5,0.25]
 """
 
 import argparse
@@ -46,7 +46,7 @@ def main(argv=None):
     ap.add_argument("--validation", type=int, default=6)
     ap.add_argument("--knots", type=int, default=4)
     ap.add_argument("--coast-horizon", type=float, default=100.0)
-    ap.add_argument("--caps", default="1.05,1.3",
+    ap.add_argument("--caps", default="1.05,1.3,2,4",
                     help="trade-off: caps on the burn's end, multiples of the step's burn time")
     ap.add_argument("--trade-steps", type=int, default=40, help="Adam steps per capped optimum")
     ap.add_argument("--levels", default="0.5,0.25",

@@ -87,7 +87,8 @@ def test_start_candidates_inside_box_and_exact_delta_v():
     box = mn.free_box(3)
     lo, hi = np.asarray(box.lower), np.asarray(box.upper)
     c = mn.start_candidates(sc, 3, period=8.64)
-    assert set(c) == {"trapezoid", "period_ramps", "slow_ramp_down", "full_thrust"}
+    assert set(c) == {"trapezoid", "period_ramps", "slow_ramp_down", "full_thrust",
+                      "half_level_ramps", "quarter_level_ramps"}
     for x in c.values():
         assert np.all(x > lo) and np.all(x < hi)
         p = mn.free_profile(sc, jnp.asarray(x), 3)

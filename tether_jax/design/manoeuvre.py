@@ -366,11 +366,9 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float) -> dict:
       ZV / Posicast no step down while thrusting);
     - ``slow_ramp_down``: the same with the ramp down over three periods;
     - ``full_thrust``: ``0.98 F_max`` throughout, the shortest ramp down (the shortest
-      burns).
-
-    (Ramps at a quarter of the thrust, an 80-90 s burn, lead to a lower objective, but the
-    forward simulation of that optimum fails where its value-and-Jacobian program does
-    not: ``docs/design.md``.)
+      burns);
+    - ``half_level_ramps``, ``quarter_level_ramps``: ``period_ramps`` at half and a
+      quarter of that thrust (longer burns of the same impulse).
 
     Segment ratios outside ``[0.2, 5]`` are clipped (the burn then differs from the
     intended ramps but keeps ``delta_v``).
@@ -379,11 +377,12 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float) -> dict:
     out = {"trapezoid": free_start(knots)}
     area = float(scenario.impulse) / float(scenario.F_max)  # [s] at full thrust
 
-    def ramps(up, down):  # hold from the impulse: area = lo-to-hi ramp + hold + ramp to 0
-        hold = (area - 0.5 * (lo + hi) * up - 0.5 * hi * down) / hi
+    def ramps(up, down, level=1.0):  # hold from the impulse: area = ramp + hold + ramp
+        top = hi * level
+        hold = (area - 0.5 * (lo + top) * up - 0.5 * top * down) / top
         hold = max(hold, 0.2 * (up + down))
         inner = knots - 2
-        s = np.full(knots, hi)
+        s = np.full(knots, top)
         s[0] = lo
         if inner:
             u = np.concatenate([[up], np.full(inner, hold / inner), [down]])
@@ -398,6 +397,8 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float) -> dict:
     u[-1] = 0.2 + 1e-3
     out["full_thrust"] = np.concatenate([np.full(knots, hi), np.clip(u / np.mean(u), 0.2 + 1e-3,
                                                                          5.0 - 1e-3)])
+    out["half_level_ramps"] = ramps(period, period, 0.5)
+    out["quarter_level_ramps"] = ramps(period, period, 0.25)
     return out
 
 
