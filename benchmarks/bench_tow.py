@@ -189,7 +189,10 @@ def _gradient(repeats, reverse):
     x = jnp.asarray(tow.tow_start_design())
 
     def rev(p, x):
-        f = lambda x: (_optim._as_vector(p(x)), p(x))
+        def f(x):
+            ev = p(x)  # one solve: the value and the aux
+            return _optim._as_vector(ev), ev
+
         return jax.jacrev(f, has_aux=True)(x)
 
     fns = {"forward": lambda: _optim.evaluate_design(prob, x),

@@ -88,3 +88,8 @@ def test_chain_report_is_reproduced_by_the_deploy_cli(problem, tmp_path):
     # the two-body optimum is the start of the chain design
     np.testing.assert_allclose(rep["start"]["x"], TWO_BODY_X)
     assert rep["history"]["objective"].shape == (2,)
+
+
+def test_chain_report_refuses_a_negative_tension_margin():
+    with pytest.raises(ValueError, match="tension_margin"):
+        chain_deploy_report(tension_margin=-0.01)

@@ -81,11 +81,13 @@ def test_tow_sweep_thrust_profile():
         s, ts = float(ds["thrust_scale"][i]), float(ds["thrust_time_scale"][i])
         prof = ThrustProfile(jnp.asarray(PROFILE["t"]) * ts, jnp.asarray(PROFILE["F"]) * s)
         ref = simulate(TowParams(), jnp.array([0.1, 0.3, 0.0]), t_end=200.0, n_out=21,
-                       thrust_profile=prof)
+                       rtol=1e-9, atol=1e-10, thrust_profile=prof)  # the sweep's defaults
+        # same tolerances; the sweep's tuple-of-scalars layout rounds differently (1.8e-10
+        # measured), the profile's scaling would show at order one
         np.testing.assert_allclose(float(ds["min_tension"][i]), float(ref.min_tension),
-                                   rtol=1e-7)
+                                   rtol=1e-8)
         np.testing.assert_allclose(float(ds["max_abs_theta"][i]),
-                                   float(np.max(np.abs(ref.q[:, 0]))), rtol=1e-7)
+                                   float(np.max(np.abs(ref.q[:, 0]))), rtol=1e-8)
     assert len(np.unique(np.round(ds["min_tension"].values, 9))) == 4
 
 
@@ -102,6 +104,8 @@ def test_tow_sweep_thrust_profile_validation():
         parse_config({**base, "fixed": {"thrust_scale": 2.0}})
     with pytest.raises(SweepConfigError, match="nonlinear variant"):
         parse_config({**base, "model": {"variant": "linear", "thrust_profile": PROFILE}})
+    with pytest.raises(SweepConfigError, match="critical_length"):
+        parse_config({**base, "model": {"critical_length": True, "thrust_profile": PROFILE}})
     cfg = parse_config({"sweep": {"model": "tow"}, "model": {"thrust_profile": PROFILE},
                         "grid": {"thrust_scale": [-1.0, 1.0]}})
     with pytest.raises(ValueError, match="`thrust_scale`"):

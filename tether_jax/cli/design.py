@@ -44,7 +44,7 @@ def register(subparsers) -> None:
                               description=__doc__.splitlines()[0])
     p.add_argument("target", choices=("tow", "deploy"), help="what to design")
     p.add_argument("--steps", type=int, default=None,
-                   help="optimiser steps (default: tow 100, deploy 300)")
+                   help="optimiser steps (default: tow 100, deploy 300, --manoeuvre burn 60)")
     p.add_argument("--out", default=None, metavar="DIR", help="write JSON and PNG figures here")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--min-tension", type=finite_float("--min-tension", 0.0, lo_open=True),

@@ -248,7 +248,8 @@ def chain_deploy_report(
     named ``PARAMS.json``). ``grid_points = 0`` skips the grid search.
 
     The design model smooths the law's jumps and the inflation, and its tension minimum
-    sits a little above the sharp law's (2.5 % at N = 10, see docs/design.md): the design
+    sits about 3 % above the sharp law's at N = 10 (which then falls 2.5 % below
+    ``min_tension`` without a margin, see docs/design.md): the design
     is held to a floor ``min_tension (1 + tension_margin)`` and each re-simulated design
     is checked against ``min_tension`` itself (``meets_min_tension``; ``sharp_feasible``
     for the optimum).
@@ -338,6 +339,7 @@ def chain_deploy_report(
             "bending_weight": float(problem.bending_weight),
             "window_s": float(problem.window), "min_tension_N": float(min_tension),
             "design_floor_N": float(problem.min_tension),
+            "tension_margin": float(problem.min_tension) / min_tension - 1.0,
             "environment": "J2 gravity, exponential atmosphere 7.248e-11 kg/m^3 at 250 km, "
                            "H = 45.546 km",
             "inflation_width_m": problem.inflation_width,

@@ -425,7 +425,7 @@ def polish(problem, box: Box, x0, multipliers, *, scale: float, penalty: float =
     solve fails is rejected (the line search backtracks).
     Every trial point is one call of the already compiled
     :func:`~tether_jax.design.evaluate_with_jacobian` (value and Jacobian): the polish
-    adds no compilation.
+    adds one small compiled program (``_dx_dz``, the box map's derivative).
 
     Returns:
         ``{"x_best", "objective_best", "feasible", "history": [{"x", "objective",
@@ -495,7 +495,12 @@ def polish(problem, box: Box, x0, multipliers, *, scale: float, penalty: float =
             mu = min(5.0 * mu, 1e5)
         viol_prev = viol
     feas = [h for h in hist if h["success"] and np.all(h["constraints"] <= 0)]
-    best = min(feas, key=lambda h: h["objective"]) if feas else hist[0]
+    if feas:
+        best = min(feas, key=lambda h: h["objective"])
+    elif hist:
+        best = hist[0]
+    else:  # every trial solve failed: nothing evaluated, x0 stands
+        best = {"x": np.asarray(x0, float), "objective": np.inf}
     return {"x_best": best["x"], "objective_best": best["objective"], "feasible": bool(feas),
             "history": hist, "grad_norm": float(np.linalg.norm(gr)), "multipliers": lam}
 

@@ -250,6 +250,9 @@ class TowDesignProblem(eqx.Module):
         self.solver = solver
         if adjoint not in ("reverse", "forward"):
             raise ValueError(f"`adjoint` must be 'reverse' or 'forward', got {adjoint!r}.")
+        if adjoint == "forward" and model == "spatial":
+            raise ValueError("`adjoint='forward'` applies to the planar models; the spatial "
+                             "solve (located switches) is differentiated in reverse mode.")
         self.adjoint = adjoint
         if model == "spatial" and line is None:
             line = TetherLine(EA=1e5, tether_damping=0.0)

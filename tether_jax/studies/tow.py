@@ -95,6 +95,9 @@ def _unused(o: Mapping[str, Any]) -> dict[str, str]:
     if o["variant"] == "linear":
         raise ValueError("model.thrust_profile needs a nonlinear variant (paper, exact, orbit, "
                          "spatial), got variant = 'linear'")
+    if o["critical_length"]:
+        raise ValueError("model.critical_length is the straight tow's l1* at the constant "
+                         "thrust F; it does not apply with model.thrust_profile")
     return {"F": "model.thrust_profile gives the thrust"}
 
 

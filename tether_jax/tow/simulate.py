@@ -82,8 +82,8 @@ def _fusion_barrier(y):
     recomputes the work they share in every one of them: vmapped, the tow's lean field
     ran ~3.5x its operations (2362 HLO operations, its 6 sines/cosines 7 times). A
     division is an operation XLA does not duplicate into several fusions, so each marked
-    value is computed once, stored and reloaded (about 2.5x fewer operations per
-    member; docs/performance.md). The formulas are unchanged (``x / 1.0 == x``); the
+    value is computed once, stored and reloaded (1538 instead of 2362 HLO operations,
+    about 2.5x less time per member-evaluation; docs/performance.md). The formulas are unchanged (``x / 1.0 == x``); the
     results agree to rounding (XLA contracts operations differently across fusions).
     """
     if jax.default_backend() != "cpu":

@@ -761,9 +761,10 @@ def simulate_spatial(
         return eqx.error_if(res, ~res.success, what)
     if not ok:
         n, end = int(res.num_segments), float(np.nanmax(np.asarray(res.segment_end)))
-        if n >= max_segments:
+        if model.n_segments and n >= max_segments:
             why = (f"the segment budget max_segments = {max_segments} (taut/slack switches) "
-                   f"ran out at t = {end:g} s")
+                   f"ran out at t = {end:g} s (or its last segment hit max_steps = "
+                   f"{max_steps})")
         else:
             why = (f"the solver stopped at t = {end:g} s (step budget max_steps = {max_steps} "
                    f"per segment, or a step-size failure)")
