@@ -61,6 +61,19 @@ def test_step_ramp_equals_the_constant_thrust_model(short_problem):
     np.testing.assert_allclose(run.thrust, 2.0, rtol=1e-15)
 
 
+def test_ramp_as_a_thrust_profile_replays_the_design_run(short_problem):
+    # what `optimise tow` prints as "thrust_profile": `tow simulate --thrust-profile` of it
+    # flies the design's ramp (129 knots: interpolation within 4.4e-5 of the ramp)
+    x = [30.0, 2.0, 120.0, 0.2]
+    run = _run(short_problem, x)
+    prof = ThrustRamp(*x[1:]).profile()
+    assert prof.num_knots == 129
+    ref = simulate(TowParams(l1=30.0), [0.1, 0.3, 0.0], t_end=300.0, n_out=31, rtol=1e-9,
+                   atol=1e-10, thrust_profile=prof)
+    np.testing.assert_allclose(ref.tension, run.tension, rtol=2e-4)
+    np.testing.assert_allclose(ref.q, run.q, atol=2e-5)
+
+
 def test_ramp_lowers_the_early_tension(short_problem):
     run = _run(short_problem, [30.0, 2.0, 200.0, 0.25])
     np.testing.assert_allclose(run.thrust[0], 0.5, rtol=1e-12)

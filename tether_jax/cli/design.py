@@ -222,6 +222,9 @@ def run_optimise(args) -> int:
                                 grid_vmap=not args.grid_sequential, keep_runs=True,
                                 callback=callback, model=args.model or "paper")
         close_progress()
+        for name in ("baseline", "optimum"):  # replayable by `tow simulate --thrust-profile`
+            _, F, tau, rho = rep[name]["x"]
+            rep[name]["thrust_profile"] = design.ThrustRamp(F, tau, rho).profile().as_dict()
         fine_runs = rep.pop("runs")
         runs = {}
         if args.out and not args.robust:

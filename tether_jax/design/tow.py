@@ -79,6 +79,16 @@ class ThrustRamp(eqx.Module):
         rho = self.start_fraction
         return self.level * (rho + (1.0 - rho) * smooth_step(t / self.ramp_time))
 
+    def profile(self, knots: int = 129):
+        """The ramp as a :class:`~tether_jax.tow.thrust.ThrustProfile` (``knots`` samples on
+        ``[0, ramp_time]``, linear between them: off by at most ``0.72 (1 - rho) level /
+        (knots - 1)^2``, 0.0044 % of the ramp at 129 knots), for ``tether-jax tow simulate
+        --thrust-profile`` and the sweeps' ``thrust_profile``."""
+        from ..tow.thrust import ThrustProfile
+
+        return ThrustProfile.smooth_ramp(self.level, self.ramp_time, self.start_fraction,
+                                         knots=knots)
+
 
 class RampedTow(eqx.Module):
     """A tow model whose thrust follows a :class:`ThrustRamp` (wraps :func:`make_model`).
