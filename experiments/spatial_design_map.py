@@ -29,6 +29,7 @@ from _common import config_document, jsonable
 from matplotlib.colors import BoundaryNorm, ListedColormap, LogNorm
 from matplotlib.patches import Patch
 from sweep_tow_design_map import _edges
+from sweep_tow_design_map import classify as planar_classify
 
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.studies import parse_config, run_config, unstack_members
@@ -40,11 +41,9 @@ COLOURS = ("#4daf4a", "#377eb8", "#ff7f00", "#e41a1c", "#777777")
 
 
 def classify(g, swing: float) -> np.ndarray:
-    """Region index per grid point (module docstring), dims (F, l1)."""
-    region = np.zeros(g["slack"].shape, dtype=int)
-    region[g["beyond_critical"].values] = 1
-    region[g["max_abs_attitude"].values > swing] = 2
-    region[g["slack"].values] = 3
+    """Region index per grid point (module docstring), dims (F, l1): the planar map's
+    regions, and 4 where the solve failed."""
+    region = planar_classify(g, swing)
     region[~g["success"].values] = 4
     return region
 
