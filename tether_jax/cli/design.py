@@ -14,8 +14,11 @@ re-simulated there (each law also as ``tether-jax deploy --params`` keys, with t
 tow, classical input shapers against a gradient-designed few-knot thrust profile
 (:mod:`tether_jax.cli._manoeuvre`, :mod:`tether_jax.design.manoeuvre`).
 Each run checks the gradient against central differences at the start, optimises, and
-confirms the optimum on a vmapped grid. ``--out DIR`` writes ``optimum.json`` (everything
-but the per-step history), ``history.json`` and PNG figures.
+confirms the optimum on a vmapped grid; ``deploy`` restarts the optimiser from the grid's
+best point while that one is feasible and lower (``--grid-restarts K``, default 1) and
+starts from ``--x0 FILE`` (a law as ``tether-jax deploy --params`` keys) when given.
+``--out DIR`` writes ``optimum.json`` (everything but the per-step history),
+``history.json`` and PNG figures.
 """
 
 import json
@@ -29,6 +32,7 @@ from ._common import (
     chain_bytes,
     emit_json,
     finite_float,
+    load_json_object,
     progress_callback,
 )
 
@@ -93,6 +97,15 @@ def register(subparsers) -> None:
     p.add_argument("--two-body-steps", type=int, default=None,
                    help="deploy --model chain: steps of the two-body design that starts the "
                         "chain design (default: --steps)")
+    p.add_argument("--x0", default=None, metavar="FILE",
+                   help="deploy: start law, a JSON object of the law's `tether-jax deploy "
+                        "--params` keys (as the report's `params`/`optimum_params.json`; "
+                        "keys left out: the paper's law); --model chain: the chain design "
+                        "starts there (the two-body design still runs, as the comparison)")
+    p.add_argument("--grid-restarts", type=int, default=None, metavar="K",
+                   help="deploy: restart the optimiser (--steps steps) from the grid's best "
+                        "point while the grid around the optimum finds a lower feasible one, "
+                        "at most K times (0: the grid only reports; default 1)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar (shown on a terminal only)")
     _manoeuvre.add_args(p)
@@ -111,6 +124,11 @@ def _validate(args) -> None:
     check_size("--grid-points", args.grid_points, 2, lambda g: per_member * fuel * g**n_vars)
     if args.target == "deploy" and args.robust:
         raise CliError("--robust applies to `optimise tow` only")
+    for flag, v in (("--x0", args.x0), ("--grid-restarts", args.grid_restarts)):
+        if v is not None and args.target != "deploy":
+            raise CliError(f"{flag} applies to `optimise deploy` only")
+    if args.grid_restarts is not None and not 0 <= args.grid_restarts <= 10:
+        raise CliError(f"--grid-restarts must be in [0, 10], got {args.grid_restarts}")
     if args.target == "tow" and args.scenario is not None:
         raise CliError("--scenario applies to `optimise deploy` only")
     if args.verify_n_max not in (0,) and args.verify_n_max < 3:
@@ -136,11 +154,24 @@ def _validate(args) -> None:
             check_size("--two-body-steps", args.two_body_steps, 1, lambda k: _STEP_BYTES * k)
     if args.verify_n_max and not chain:
         check_size("--verify-n-max", args.verify_n_max, 3, lambda n: chain_bytes(2001, n))
+    if args.x0 is not None:
+        args.x0_design = _load_x0(args.x0, args.scenario or "1")
     if args.out:
         try:
             os.makedirs(args.out, exist_ok=True)
         except OSError as e:
             raise CliError(f"--out: cannot create {args.out!r}: {e.strerror}") from None
+
+
+def _load_x0(path: str, scenario: str):
+    """The design vector of the ``--x0`` law file (exit 2 naming the bad key or range)."""
+    from ..design import design_from_params
+
+    data = load_json_object(path, "--x0")
+    try:
+        return design_from_params(scenario, data)
+    except ValueError as e:
+        raise CliError(f"--x0: {e}") from None
 
 
 def _checks_summary(rep: dict) -> dict:
@@ -151,7 +182,7 @@ def _checks_summary(rep: dict) -> dict:
                               "centre_feasible", "confirmed")}
     grid["members"] = int(len(g["objective"]))
     return {"gradient_check_max_rel_error": None if gc is None else gc["max_rel_error"],
-            "grid": grid}
+            "grid": grid, "restarts": rep.get("restarts")}
 
 
 def _summary(rep: dict) -> dict:
@@ -202,6 +233,9 @@ def _write(args, rep: dict, runs: dict, min_tension: float) -> list[str]:
 def run_optimise(args) -> int:
     """Handler of ``tether-jax optimise``."""
     if args.manoeuvre is not None:
+        for flag, v in (("--x0", args.x0), ("--grid-restarts", args.grid_restarts)):
+            if v is not None:
+                raise CliError(f"{flag} applies to `optimise deploy` only")
         return _manoeuvre.run(args)
     _manoeuvre.refuse(args)
     _validate(args)
@@ -247,7 +281,9 @@ def run_optimise(args) -> int:
                                    grid_points=args.grid_points,
                                    grid_half_width=args.grid_half_width,
                                    verify_n_max=args.verify_n_max, check=not args.no_check,
-                                   grid_vmap=not args.grid_sequential, callback=callback)
+                                   grid_vmap=not args.grid_sequential, callback=callback,
+                                   x0=getattr(args, "x0_design", None),
+                                   grid_restarts=_restarts(args))
         close_progress()
         runs = {}
         if args.out:
@@ -273,9 +309,21 @@ def run_optimise(args) -> int:
               f"constraint g = {max(rep['optimum']['constraints']):.3g}; "
               f"gradient check rel. error = {'skipped' if gc is None else f'{gc:.2e}'}; "
               f"grid ({summary['grid']['members']} points) confirmed = "
-              f"{summary['grid']['confirmed']}")
+              f"{summary['grid']['confirmed']}{_restart_note(rep)}")
     ok = rep["feasible"] and rep["optimum"]["success"]
     return 0 if ok else 1
+
+
+def _restarts(args) -> int:
+    return 1 if args.grid_restarts is None else args.grid_restarts
+
+
+def _restart_note(rep: dict) -> str:
+    recs = rep.get("restarts") or []
+    if len(recs) < 2:
+        return ""
+    return (f" after {len(recs) - 1} restart(s) from the grid (objective "
+            + " -> ".join(f"{r['optimum_objective']:.5g}" for r in recs) + ")")
 
 
 def _run_chain(args, steps, callback, close_progress) -> int:
@@ -299,11 +347,12 @@ def _run_chain(args, steps, callback, close_progress) -> int:
         two_body_steps=args.two_body_steps or steps,
         learning_rate=args.learning_rate or 0.05, check=not args.no_check,
         grid_points=args.grid_points, grid_half_width=args.grid_half_width,
-        grid_vmap=not args.grid_sequential, callback=callback)
+        grid_vmap=not args.grid_sequential, callback=callback,
+        x0=getattr(args, "x0_design", None), grid_restarts=_restarts(args))
     close_progress()
     names = ("baseline", "two_body_optimum", "optimum")
     summary = {k: rep[k] for k in ("names", "improvement", "improvement_over_two_body",
-                                   "feasible", "sharp_feasible", "problem", *names)}
+                                   "feasible", "sharp_feasible", "problem", "start", *names)}
     summary.update(_checks_summary(rep))
     if args.out:
         files = []
@@ -329,6 +378,6 @@ def _run_chain(args, steps, callback, close_progress) -> int:
         print(f"optimise deploy --model chain (N_max = {n_max}): x{rep['improvement']:.3g} "
               f"over the paper, x{rep['improvement_over_two_body']:.3g} over the two-body "
               f"optimum; grid ({summary['grid']['members']} points) confirmed = "
-              f"{summary['grid']['confirmed']}")
+              f"{summary['grid']['confirmed']}{_restart_note(rep)}")
     ok = rep["feasible"] and rep["sharp_feasible"] and rep["optimum"]["success"]
     return 0 if ok else 1

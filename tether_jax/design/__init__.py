@@ -17,7 +17,8 @@
 Shared machinery: :class:`Box` (bounds by reparametrisation), :func:`soft_min`,
 :func:`optimise` (compiled value-and-Jacobian plus a small optax step),
 :func:`check_gradient` and :func:`check_design_gradient` (central finite differences),
-:func:`grid_search` (grid around an optimum, vmapped or sequential) and
+:func:`grid_search` (grid around an optimum, vmapped or sequential),
+:func:`optimise_with_restarts` (restarted from a lower grid point) and
 :func:`design_report`. See ``docs/design.md``.
 """
 
@@ -32,6 +33,7 @@ from ._optim import evaluate_with_jacobian as evaluate_with_jacobian
 from ._optim import grid_search as grid_search
 from ._optim import objective_and_constraints as objective_and_constraints
 from ._optim import optimise as optimise
+from ._optim import optimise_with_restarts as optimise_with_restarts
 from ._optim import soft_min as soft_min
 from ._deploy_laws import DEPLOY_NAMES as DEPLOY_NAMES
 from ._deploy_laws import TENSION_NAMES as TENSION_NAMES
@@ -49,6 +51,7 @@ from ._deploy_report import chain_deploy_report as chain_deploy_report
 from ._deploy_report import chain_metrics as chain_metrics
 from ._deploy_report import chain_problem as chain_problem
 from ._deploy_report import deploy_report as deploy_report
+from ._deploy_report import design_from_params as design_from_params
 from ._deploy_report import law_params as law_params
 from ._deploy_report import resimulate as resimulate
 from .deploy import DeployDesignProblem as DeployDesignProblem

@@ -6,6 +6,7 @@ chain-aware design on the N-mass chain with bead insertion and drag
 """
 
 import math
+import time
 
 import jax.numpy as jnp
 import numpy as np
@@ -24,8 +25,8 @@ from ._optim import (
     check_design_gradient,
     design_report,
     evaluate_design,
-    grid_search,
     optimise,
+    optimise_with_restarts,
 )
 from .deploy import (
     DeployDesignProblem,
@@ -49,6 +50,7 @@ def deploy_report(
     check: bool = True,
     x0=None,
     grid_vmap: bool = True,
+    grid_restarts: int = 1,
     rel_step: float = 1e-3,
     callback=None,
 ) -> dict:
@@ -56,8 +58,11 @@ def deploy_report(
     record everything.
 
     See :func:`tether_jax.design.design_report`; the start is the paper's law of the
-    scenario unless ``x0`` is given (bounds :func:`default_deploy_box`,
-    :func:`default_tension_box`). Extras: ``laws`` (the law's parameters and stage times
+    scenario unless ``x0`` is given (a design vector; :func:`design_from_params` makes one
+    of a law's ``--params`` keys; bounds :func:`default_deploy_box`,
+    :func:`default_tension_box`). ``grid_restarts``: restarts of the optimiser from a
+    lower feasible grid point (:func:`tether_jax.design.optimise_with_restarts`).
+    Extras: ``laws`` (the law's parameters and stage times
     ``t1..t4`` [s] of the baseline and the optimum; scenario 2's from the two-body run's
     stage-1 event), ``two_body`` (:func:`deployment_summary` of both) and, when
     ``verify_n_max >= 3``, ``n_mass`` (the same on the ``verify_n_max``-point chain with
@@ -82,7 +87,8 @@ def deploy_report(
     problem = DeployDesignProblem(min_tension=min_tension, window=window, scenario=scenario)
     rep = design_report(problem, box, x0, base, steps=steps, learning_rate=learning_rate,
                         grid_points=grid_points, grid_half_width=grid_half_width, check=check,
-                        grid_vmap=grid_vmap, rel_step=rel_step, callback=callback)
+                        grid_vmap=grid_vmap, grid_restarts=grid_restarts, rel_step=rel_step,
+                        callback=callback)
     rep["laws"], rep["two_body"], rep["n_mass"], rep["with_drag"] = {}, {}, {}, {}
     drag_problem = DeployDesignProblem(min_tension=min_tension, window=window,
                                        environment=design_environment(drag=True),
@@ -130,6 +136,65 @@ def law_params(scenario: str, x) -> dict[str, float]:
     law = tension_law_from_design(x)
     out = {"T0": float(law.tension), "v0_scenario2": float(law.v0)}
     return out | {k: float(getattr(law, k)) for k in TENSION_PARAM_KEYS[2:]}
+
+
+_FIXED_KEYS = {"1": {"l0": 1.0, "l2": 3000.0, "l4": 31000.0},
+               "2": {"l0": 1.0, "v0_scenario2": 1.0, "v1": 1.0, "l2": 3000.0, "l4": 31000.0}}
+
+_DESIGN_FORMULAS = {"v0": "v0", "cruise_ratio": "v1/v0",
+                    "stage1_fraction": "(l1 - l0)/(l2 - l0), l1 = l0 + (v1^2 - v0^2)/(2 w0)",
+                    "brake_fraction": "v1^2/(-2 w1)/(l4 - l2)", "T0": "T0"}
+
+
+def design_from_params(scenario: str, params: dict) -> np.ndarray:
+    """The design vector of a law given as :func:`law_params` keys (the inverse of
+    :func:`law_params`; ``tether-jax optimise deploy --x0 FILE``), checked.
+
+    Keys left out take the paper's law of the scenario (as ``tether-jax deploy --params``
+    does). The design fixes ``l0 = 1``, ``l2 = 3000``, ``l4 = 31000`` m (scenario 2 also
+    ``v0_scenario2 = v1 = 1`` m/s): those keys may be given only with these values (to
+    1e-9 relative). The design must lie strictly inside the scenario's box
+    (:func:`default_deploy_box`, :func:`default_tension_box`).
+
+    Raises:
+        ValueError: an unknown key, a value that is not a finite number, a fixed key with
+            another value, ``w0 >= 0``, ``w1 >= 0``, ``v0 <= 0`` or ``T0 <= 0``, or a design
+            variable outside its box (the message names the key or the variable, its
+            formula in the law's keys and the allowed range).
+    """
+    if scenario not in SCENARIOS:
+        raise ValueError(f"`scenario` must be one of {SCENARIOS}, got {scenario!r}.")
+    keys = KINEMATIC_PARAM_KEYS if scenario == "1" else TENSION_PARAM_KEYS
+    for k, v in params.items():
+        if k not in keys:
+            raise ValueError(f"unknown key {k!r} for a scenario-{scenario} law (allowed: "
+                             f"{', '.join(keys)})")
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ValueError(f"{k} must be a finite number, got {v!r}")
+    p = law_params(scenario, paper_deploy_design() if scenario == "1"
+                   else paper_tension_design()) | {k: float(v) for k, v in params.items()}
+    for k, fixed in _FIXED_KEYS[scenario].items():
+        if abs(p[k] - fixed) > 1e-9 * abs(fixed):
+            raise ValueError(f"{k} must be {fixed:g} (the design fixes it), got {p[k]!r}")
+    for k, sign in (("v0", 1.0), ("w0", -1.0), ("w1", -1.0), ("T0", 1.0)):
+        if k in p and not sign * p[k] > 0:
+            raise ValueError(f"{k} must be {'> 0' if sign > 0 else '< 0'}, got {p[k]!r}")
+    if scenario == "1":
+        v0, w0, v1, w1 = p["v0"], p["w0"], p["v1"], p["w1"]
+        l0, l2, l4 = p["l0"], p["l2"], p["l4"]
+        x = np.array([v0, v1 / v0, (v1 * v1 - v0 * v0) / (2.0 * w0) / (l2 - l0),
+                      v1 * v1 / (-2.0 * w1) / (l4 - l2)])
+        box = default_deploy_box()
+    else:
+        x = np.array([p["T0"], p["v1"] ** 2 / (-2.0 * p["w1"]) / (p["l4"] - p["l2"])])
+        box = default_tension_box()
+    lo, hi = np.asarray(box.lower), np.asarray(box.upper)
+    for name, v, a, b in zip(box.names, x, lo, hi, strict=True):
+        if not a < v < b:
+            formula = "" if _DESIGN_FORMULAS[name] == name else f" = {_DESIGN_FORMULAS[name]}"
+            raise ValueError(f"design variable {name}{formula} = {v:.6g} must lie strictly "
+                             f"inside ({a:g}, {b:g})")
+    return x
 
 
 def sharp_law(scenario: str, params: dict) -> tt.AbstractDeploymentLaw:
@@ -229,6 +294,7 @@ def chain_deploy_report(
     grid_points: int = 3,
     grid_half_width: float = 0.05,
     grid_vmap: bool = False,
+    grid_restarts: int = 1,
     resim_rtol: float = 1e-10,
     resim_atol: float = 1e-9,
     resim_dt: float | None = None,
@@ -239,7 +305,12 @@ def chain_deploy_report(
 
     The two-body optimum is ``two_body_x`` or, when ``None``, the best feasible iterate of
     ``two_body_steps`` Adam steps on the two-body problem of :func:`deploy_report` (no
-    drag). The chain design starts from it (or ``x0``). Reported for the baseline (the
+    drag, the design floor, from the paper's law; run even when ``x0`` is given: it is
+    the comparison). The chain design starts from it, or from ``x0`` (a design vector,
+    :func:`design_from_params` of a law's keys), and is restarted up to
+    ``grid_restarts`` times from a lower feasible point of the grid around its optimum
+    (:func:`tether_jax.design.optimise_with_restarts`; each restart ``steps`` steps; the
+    record per run under ``restarts``). Reported for the baseline (the
     paper's law), the two-body optimum and the chain optimum: the design vector, the law as
     ``tether-jax deploy --params`` keys (``params``), the chain objective and constraint,
     :func:`deployment_summary` on the design model, and :func:`resimulate` with the sharp
@@ -284,22 +355,22 @@ def chain_deploy_report(
     if two_body_x is None:
         tb_problem = DeployDesignProblem(min_tension=float(problem.min_tension),
                                          window=float(problem.window), scenario=scenario)
+        t0 = time.perf_counter()
         tb = optimise(tb_problem, box, base, steps=two_body_steps, learning_rate=learning_rate)
         two_body_x = tb.x_best
         two_body = {"steps": two_body_steps, "best_step": tb.best_step, "feasible": tb.feasible,
-                    "objective": float(tb.history["objective"][tb.best_step])}
+                    "objective": float(tb.history["objective"][tb.best_step]),
+                    "wall_s": time.perf_counter() - t0}
     two_body_x = np.asarray(two_body_x, float)
     x0 = two_body_x if x0 is None else np.asarray(x0, float)
     gc = check_design_gradient(problem, jnp.asarray(x0), rel_step) if check else None
-    res = optimise(problem, box, x0, steps=steps, learning_rate=learning_rate,
-                   callback=callback)
-    grid = None
-    if grid_points:
-        grid = grid_search(problem, box, res.x_best, half_width=grid_half_width,
-                           points=grid_points, vmap=grid_vmap)
+    opt_run = optimise_with_restarts(problem, box, x0, steps=steps, restarts=grid_restarts,
+                                     grid_points=grid_points, grid_half_width=grid_half_width,
+                                     grid_vmap=grid_vmap, learning_rate=learning_rate,
+                                     callback=callback)
     dt = float(problem.window) / 100.0 if resim_dt is None else float(resim_dt)
 
-    designs = {"baseline": base, "two_body_optimum": two_body_x, "optimum": res.x_best}
+    designs = {"baseline": base, "two_body_optimum": two_body_x, "optimum": opt_run["x_best"]}
     summaries = {k: deployment_summary(_run_n(problem, jnp.asarray(x, float), n_max))
                  for k, x in designs.items()}
     # the sharp law's t4 is the smoothed run's minus half the smoothing window; one output
@@ -327,11 +398,13 @@ def chain_deploy_report(
         "names": box.names,
         "bounds": {"lower": np.asarray(box.lower), "upper": np.asarray(box.upper)},
         "baseline": base_e, "two_body_optimum": tb_e | ({"run": two_body} if two_body else {}),
-        "start": {"x": x0}, "optimum": opt_e | {"step": res.best_step},
+        "start": {"x": x0},
+        "optimum": opt_e | {"step": opt_run["best_step"], "restart": opt_run["best_restart"]},
         "improvement": base_e["objective"] / opt_e["objective"],
         "improvement_over_two_body": tb_e["objective"] / opt_e["objective"],
-        "feasible": res.feasible, "sharp_feasible": opt_e["meets_min_tension"],
-        "gradient_check": gc, "history": res.history, "grid": grid,
+        "feasible": opt_run["feasible"], "sharp_feasible": opt_e["meets_min_tension"],
+        "gradient_check": gc, "history": opt_run["history"], "grid": opt_run["grid"],
+        "restarts": opt_run["restarts"],
         "problem": {
             "model": "chain", "scenario": scenario, "n_max": n_max,
             "objective": "time-mean over [t4, t4 + window] of phi^2 + bending_weight "

@@ -9,8 +9,11 @@
   and the multiplier update) is one ``eqx.filter_jit`` program.
 - :func:`check_gradient`: autodiff against central finite differences.
 - :func:`grid_search`: the design evaluated (``vmap``) on a product grid around a point.
+- :func:`optimise_with_restarts`: :func:`optimise`, the grid around its best iterate, and
+  a restart from the grid's best point while the grid finds a lower feasible one.
 """
 
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -350,18 +353,24 @@ def design_report(
     check: bool = True,
     rel_step: float = 1e-4,
     grid_vmap: bool = True,
+    grid_restarts: int = 0,
     callback: Callable[[int, dict], None] | None = None,
 ) -> dict[str, Any]:
     """The full record of one design optimisation.
 
     Gradient check of ``(objective, constraint)`` at ``x0``; :func:`optimise` from
-    ``x0``; the baseline design evaluated; :func:`grid_search` around the optimum.
+    ``x0`` and :func:`grid_search` around the optimum, restarted from a lower feasible
+    grid point up to ``grid_restarts`` times (:func:`optimise_with_restarts`); the
+    baseline design evaluated.
 
     Returns:
         a dict of NumPy values and floats: ``names``, ``x0``, ``baseline`` (design,
         objective, constraints), ``start``, ``optimum`` (design, objective, constraints,
-        step), ``improvement`` (baseline objective / optimum objective), ``gradient_check``
-        (or ``None``), ``history`` (see :class:`OptimisationResult`), ``grid``, ``feasible``.
+        ``step``: its row of ``history``, ``restart``: its run), ``improvement`` (baseline
+        objective / optimum objective), ``gradient_check`` (or ``None``), ``history`` (see
+        :class:`OptimisationResult`; all runs, ``"restart"`` per row), ``grid`` (around the
+        optimum), ``restarts`` (one record per run, :func:`optimise_with_restarts`),
+        ``feasible``.
     """
     x0 = jnp.asarray(x0, float)
     run = lambda x: evaluate_design(problem, x)
@@ -374,16 +383,130 @@ def design_report(
     gc = None
     if check:
         gc = check_design_gradient(problem, x0, rel_step)
-    res = optimise(problem, box, x0, steps=steps, learning_rate=learning_rate,
-                   penalty=penalty, update_every=update_every, callback=callback)
-    base, start, opt = ev(baseline), ev(x0), ev(res.x_best)
-    grid = grid_search(problem, box, res.x_best, half_width=grid_half_width,
-                       points=grid_points, vmap=grid_vmap)
+    out = optimise_with_restarts(problem, box, x0, steps=steps, restarts=grid_restarts,
+                                 grid_points=grid_points, grid_half_width=grid_half_width,
+                                 grid_vmap=grid_vmap, callback=callback,
+                                 learning_rate=learning_rate, penalty=penalty,
+                                 update_every=update_every)
+    base, start, opt = ev(baseline), ev(x0), ev(out["x_best"])
     return {"names": box.names, "bounds": {"lower": np.asarray(box.lower),
                                            "upper": np.asarray(box.upper)},
-            "baseline": base, "start": start, "optimum": opt | {"step": res.best_step},
-            "improvement": base["objective"] / opt["objective"], "feasible": res.feasible,
-            "gradient_check": gc, "history": res.history, "grid": grid}
+            "baseline": base, "start": start,
+            "optimum": opt | {"step": out["best_step"], "restart": out["best_restart"]},
+            "improvement": base["objective"] / opt["objective"], "feasible": out["feasible"],
+            "gradient_check": gc, "history": out["history"], "grid": out["grid"],
+            "restarts": out["restarts"]}
+
+
+def _strictly_inside(box: Box, x, rel: float = 1e-6) -> np.ndarray:
+    """``x`` moved ``rel`` of each bound range inside the box (a grid point may sit on a
+    bound, where :meth:`Box.to_unconstrained` is infinite)."""
+    lo, hi = np.asarray(box.lower), np.asarray(box.upper)
+    pad = rel * (hi - lo)
+    return np.clip(np.asarray(x, float), lo + pad, hi - pad)
+
+
+def optimise_with_restarts(
+    evaluate: Callable[[Float[Array, " vars"]], Evaluation],
+    box: Box,
+    x0,
+    *,
+    steps: int = 100,
+    restarts: int = 0,
+    grid_points: int = 3,
+    grid_half_width: float | Sequence[float] = 0.05,
+    grid_vmap: bool = True,
+    callback: Callable[[int, dict], None] | None = None,
+    **optimise_kw,
+) -> dict[str, Any]:
+    """:func:`optimise` from ``x0``, then :func:`grid_search` around the best feasible
+    iterate; while the grid finds a feasible point lower than that iterate, and at most
+    ``restarts`` times, :func:`optimise` again (``steps`` steps, a fresh Adam state and
+    multipliers) from that grid point (moved ``1e-6`` of the bound range inside the box
+    when it sits on a bound) and search the grid around the new best.
+
+    The optimum is the lowest feasible iterate over all runs (a restart's first row is its
+    grid point, so a restart never ends above it unless the optimiser's own evaluation
+    finds that point infeasible; then the restarts stop, ``"no_progress"``).
+    ``grid_points = 0``: no grid and no restart.
+
+    Args:
+        evaluate, box, x0, steps, callback: as :func:`optimise` (``callback`` gets the
+            step index within its run); ``optimise_kw`` go to it too.
+        restarts: most restarts (``>= 0``; 0: one run, the grid only reports).
+        grid_points, grid_half_width, grid_vmap: as :func:`grid_search`.
+
+    Returns:
+        ``{"x_best", "objective" (of ``x_best`` in the optimiser's evaluation), "best_step"
+        (its row of ``history``), "best_restart" (its run, 0: the first), "feasible",
+        "history" (the runs' rows concatenated, with ``"restart"``: the run of each row),
+        "grid" (the last grid, around ``x_best``; ``None`` without a grid), "restarts"}``:
+        one record per run, ``{"restart", "first_row", "steps", "start_x",
+        "start_objective" (row 0 of the run), "best_step" (within the run), "objective"
+        (the run's best feasible objective, ``inf`` when none), "feasible",
+        "optimum_objective" (best over the runs so far), "grid_best_objective",
+        "grid_centre_objective", "grid_best_x", "confirmed" (of its grid; ``None`` when
+        the run had none), "stop" (``"confirmed"``; ``"restarts"``: the budget is spent
+        with a lower grid point left; ``"no_progress"``: the restart found nothing below
+        the previous optimum, whose grid stands; ``"no_lower_point"``: not confirmed only
+        because the grid finds the centre infeasible; ``"no_grid"``; ``None`` when it
+        restarted), "wall_s" (the run and its grid)}``.
+
+    Raises:
+        ValueError: ``restarts`` negative or not an int.
+    """
+    if not isinstance(restarts, int) or isinstance(restarts, bool) or restarts < 0:
+        raise ValueError(f"`restarts` must be an int >= 0, got {restarts!r}.")
+    start = np.asarray(x0, float)
+    runs, records = [], []
+    best = None  # (objective, run index, row within the run)
+    grid = None
+    for r in range(restarts + 1):
+        t0 = time.perf_counter()
+        res = optimise(evaluate, box, start, steps=steps, callback=callback, **optimise_kw)
+        runs.append(res)
+        obj = float(res.history["objective"][res.best_step]) if res.feasible else np.inf
+        previous = best
+        if best is None or (res.feasible and obj < best[0]) or not np.isfinite(best[0]):
+            best = (obj, r, res.best_step)
+        x_best = runs[best[1]].x_best
+        rec = {"restart": r, "first_row": sum(len(q.history["objective"]) for q in runs[:-1]),
+               "steps": steps, "start_x": np.asarray(start),
+               "start_objective": float(res.history["objective"][0]),
+               "best_step": res.best_step, "objective": obj, "feasible": res.feasible,
+               "optimum_objective": best[0]}
+        if not grid_points or (previous is not None and best == previous):
+            # no grid; or the restart found nothing lower: the last grid stands
+            records.append(rec | {"grid_best_objective": None, "grid_centre_objective": None,
+                                  "grid_best_x": None, "confirmed": None,
+                                  "stop": "no_progress" if grid_points else "no_grid",
+                                  "wall_s": time.perf_counter() - t0})
+            break
+        grid = grid_search(evaluate, box, x_best, half_width=grid_half_width,
+                           points=grid_points, vmap=grid_vmap)
+        stop = None
+        if grid["confirmed"]:
+            stop = "confirmed"
+        elif not grid["best_objective"] < grid["centre_objective"]:
+            stop = "no_lower_point"  # not confirmed: the centre itself is infeasible there
+        elif r == restarts:
+            stop = "restarts"
+        records.append(rec | {"grid_best_objective": grid["best_objective"],
+                              "grid_best_x": np.asarray(grid["best_x"]),
+                              "grid_centre_objective": grid["centre_objective"],
+                              "confirmed": grid["confirmed"], "stop": stop,
+                              "wall_s": time.perf_counter() - t0})
+        if stop is not None:
+            break
+        start = _strictly_inside(box, grid["best_x"])
+    history = {k: np.concatenate([q.history[k] for q in runs]) for k in runs[0].history}
+    history["restart"] = np.concatenate(
+        [np.full(len(q.history["objective"]), i) for i, q in enumerate(runs)])
+    _, r_best, row = best
+    return {"x_best": np.asarray(runs[r_best].x_best), "objective": best[0],
+            "best_step": records[r_best]["first_row"] + row, "best_restart": r_best,
+            "feasible": bool(runs[r_best].feasible), "history": history, "grid": grid,
+            "restarts": records}
 
 
 def grid_search(
