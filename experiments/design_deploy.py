@@ -12,8 +12,9 @@ the two-body optimum re-simulated on that chain; ``*_params.json`` are the laws 
 ``tether-jax deploy --params`` reads them.
 
     python experiments/design_deploy.py [--out out/design_deploy] [--steps 300]
-        [--n-max 10] [--grid-points 3] [--scenario 1|2] [--x0 X [X ...]]
-        [--model chain [--bending-weight 1] [--two-body-steps 300]]
+        [--n-max 10] [--grid-points 3] [--grid-restarts 1] [--scenario 1|2]
+        [--x0 X [X ...] | --x0-params FILE]
+        [--model chain [--bending-weight 1] [--tension-margin 0.05] [--two-body-steps 300]]
     python experiments/design_deploy.py --gradient-study [--out DIR]   # AD vs FD over rtol, h
 """
 
@@ -34,6 +35,7 @@ from tether_jax.design import (
     chain_deploy_report,
     chain_problem,
     deploy_report,
+    design_from_params,
 )
 from tether_jax.design.deploy import _run_n
 from tether_jax.design.plotting import plot_deploy_runs, plot_grid, plot_history
@@ -76,10 +78,17 @@ def main(argv=None):
     ap.add_argument("--scenario", choices=("1", "2"), default="1")
     ap.add_argument("--x0", type=float, nargs="+", default=None,
                     help="start design (default: the paper's law of the scenario)")
+    ap.add_argument("--x0-params", default=None, metavar="FILE",
+                    help="start law as `tether-jax deploy --params` keys (instead of --x0)")
+    ap.add_argument("--grid-restarts", type=int, default=1,
+                    help="restarts from a lower feasible grid point (default 1)")
     ap.add_argument("--model", choices=("two-body", "chain"), default="two-body",
                     help="the model designed on (chain: N-mass with insertion and drag)")
     ap.add_argument("--bending-weight", type=float, default=1.0,
                     help="chain: weight of the bending angle (4 d / l4)^2 (default 1)")
+    ap.add_argument("--tension-margin", type=float, default=0.05,
+                    help="chain: design floor --min-tension x (1 + margin), the sharp law "
+                         "checked against --min-tension (default 0.05)")
     ap.add_argument("--two-body-steps", type=int, default=300,
                     help="chain: steps of the two-body design that starts it (default 300)")
     ap.add_argument("--gradient-study", action="store_true",
@@ -91,11 +100,14 @@ def main(argv=None):
     if args.gradient_study:
         gradient_study(out)
         return
+    if args.x0_params is not None:
+        args.x0 = design_from_params(args.scenario, json.loads(Path(args.x0_params).read_text()))
     if args.model == "chain":
         return chain(args, out)
     rep = deploy_report(scenario=args.scenario, steps=args.steps,
                         min_tension=args.min_tension, window=args.window,
-                        grid_points=args.grid_points, verify_n_max=args.n_max, x0=args.x0)
+                        grid_points=args.grid_points, verify_n_max=args.n_max, x0=args.x0,
+                        grid_restarts=args.grid_restarts)
     (out / "deploy.json").write_text(json.dumps(jsonable(rep), indent=1))
     for name, fig in (("history.png", plot_history(rep, "deployment design")[0]),
                       ("grid.png", plot_grid(rep, "deployment design")[0])):
@@ -111,7 +123,7 @@ def main(argv=None):
     fig, _ = plot_deploy_runs(runs, args.min_tension, f"scenario-{args.scenario} law design")
     fig.savefig(out / "deployment.png", dpi=110)
     summary = {k: rep[k] for k in ("baseline", "optimum", "improvement", "laws", "two_body",
-                                   "n_mass")}
+                                   "n_mass", "restarts")}
     summary["gradient_check_rel_error"] = rep["gradient_check"]["max_rel_error"]
     summary["grid"] = {k: rep["grid"][k] for k in ("confirmed", "best_objective",
                                                    "centre_objective")}
@@ -121,11 +133,14 @@ def main(argv=None):
 
 def chain(args, out: Path):
     """The chain-aware design and its comparison with the two-body optimum."""
-    prob = chain_problem(scenario=args.scenario, n_max=args.n_max, min_tension=args.min_tension,
+    prob = chain_problem(scenario=args.scenario, n_max=args.n_max,
+                         min_tension=args.min_tension * (1.0 + args.tension_margin),
                          window=args.window, bending_weight=args.bending_weight)
     rep = chain_deploy_report(scenario=args.scenario, problem=prob, steps=args.steps,
+                              min_tension=args.min_tension,
                               two_body_steps=args.two_body_steps, x0=args.x0,
-                              grid_points=args.grid_points, grid_vmap=False)
+                              grid_points=args.grid_points, grid_vmap=False,
+                              grid_restarts=args.grid_restarts)
     (out / "deploy.json").write_text(json.dumps(jsonable(rep), indent=1))
     names = ("baseline", "two_body_optimum", "optimum")
     for name in names:
@@ -143,7 +158,7 @@ def chain(args, out: Path):
             "bending_rms", "d_max", "T_min", "t4", "design_model", "deploy_args")
     summary = {name: {k: rep[name][k] for k in keys} for name in names}
     summary |= {k: rep[k] for k in ("improvement", "improvement_over_two_body", "feasible",
-                                    "problem")}
+                                    "sharp_feasible", "problem", "restarts")}
     gc = rep["gradient_check"]
     summary["gradient_check"] = None if gc is None else {
         k: gc[k] for k in ("autodiff", "finite_difference", "rel_error", "rel_step")}
