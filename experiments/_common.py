@@ -1,9 +1,31 @@
 """What the experiment scripts share (imported as ``_common``: the scripts' own folder is
 first on ``sys.path`` when they run as ``python experiments/NAME.py``)."""
 
+import argparse
 import math
+from pathlib import Path
 
 import numpy as np
+
+
+def design_parser(doc: str, out: str, *, steps: int, validation: int) -> argparse.ArgumentParser:
+    """The arguments the design experiments share: ``--out`` (default ``out``), ``--steps``
+    (Adam steps of the nominal design) and ``--validation`` (fresh fuel members), with the
+    first line of the script's ``doc`` as the description."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--out", default=out, help=f"output folder (default {out})")
+    ap.add_argument("--steps", type=int, default=steps,
+                    help=f"Adam steps of the nominal design (default {steps})")
+    ap.add_argument("--validation", type=int, default=validation,
+                    help=f"fresh fuel members of the validation (default {validation})")
+    return ap
+
+
+def output_dir(args) -> Path:
+    """``args.out`` as a folder that exists."""
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
 
 
 def jsonable(obj):

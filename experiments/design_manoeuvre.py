@@ -6,20 +6,20 @@ mass and fill inside the loss), each re-simulated; every profile's mean / worst
 objective over fresh fuel members; the trade-off of the objective against the burn time:
 the classical shapers at lower thrust levels (``--levels``, fractions of F_max: longer
 burns of the same delta-v, modes recomputed at each level) and the optimum under caps on
-the burn's end (``--caps``, multiples of the step's burn time). Writes ``burn.json`` (the
-report of ``tether-jax optimise tow --manoeuvre burn --compare-shapers --json``),
-``tradeoff.json`` and figures (profiles, responses, trade-off) to ``--out``.
+the burn's end (``--caps``, multiples of the step's burn time; starts include the
+one-period ramps whose burn fills the cap). Every design ends with at most ``--restarts``
+(capped: ``--trade-restarts``) polish restarts from a lower star-grid neighbour. Writes
+``burn.json`` (the report of ``tether-jax optimise tow --manoeuvre burn --compare-shapers
+--json``), ``tradeoff.json`` and figures (profiles, responses, trade-off) to ``--out``.
 
     python experiments/design_manoeuvre.py [--out out/design_manoeuvre] [--delta-v 0.05]
-        [--steps 60] [--polish 12] [--robust 3] [--validation 6] [--knots 4]
-        [--caps 1.05,1.3,2,4] [--levels 0.5,0.25]
+        [--steps 60] [--polish 12] [--restarts 4] [--robust 3] [--validation 6]
+        [--knots 4] [--caps 1.05,1.3,2,4,8,16] [--trade-restarts 2] [--levels 0.5,0.25]
 """
 
-import argparse
 import json
 import math
 import time
-from pathlib import Path
 
 import matplotlib
 
@@ -27,7 +27,7 @@ matplotlib.use("Agg")
 import jax.numpy as jnp
 import matplotlib.pyplot as plt
 import numpy as np
-from _common import jsonable
+from _common import design_parser, jsonable, output_dir
 
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.design import manoeuvre as mn
@@ -36,32 +36,32 @@ from tether_jax.tow.thrust import ThrustProfile
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="out/design_manoeuvre")
+    ap = design_parser(__doc__, "out/design_manoeuvre", steps=60, validation=6)
     ap.add_argument("--delta-v", type=float, default=0.05)
     ap.add_argument("--max-thrust", type=float, default=10.0)
-    ap.add_argument("--steps", type=int, default=60)
     ap.add_argument("--polish", type=int, default=12, help="BFGS polish iterations")
+    ap.add_argument("--restarts", type=int, default=4,
+                    help="polish restarts from a lower star-grid neighbour, per design")
     ap.add_argument("--robust", type=int, default=3)
-    ap.add_argument("--validation", type=int, default=6)
     ap.add_argument("--knots", type=int, default=4)
     ap.add_argument("--coast-horizon", type=float, default=100.0)
-    ap.add_argument("--caps", default="1.05,1.3,2,4",
+    ap.add_argument("--caps", default="1.05,1.3,2,4,8,16",
                     help="trade-off: caps on the burn's end, multiples of the step's burn time")
     ap.add_argument("--trade-steps", type=int, default=40, help="Adam steps per capped optimum")
+    ap.add_argument("--trade-restarts", type=int, default=2,
+                    help="polish restarts per capped optimum")
     ap.add_argument("--levels", default="0.5,0.25",
                     help="trade-off: thrust levels of the classical shapers, fractions of F_max")
     args = ap.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args)
     sc, cl = mn.burn_setup(args.delta_v, F_max=args.max_thrust,
                            coast_horizon=args.coast_horizon)
     t0 = time.perf_counter()
     rep = mn.burn_report(sc, cl, knots=args.knots, steps=args.steps,
                          polish_iterations=args.polish, robust=args.robust,
-                         validation_members=args.validation,
-                         callback=lambda k, info: print(f"step {k}: J = {float(info['objective']):.5g}",
-                                                        flush=True))
+                         validation_members=args.validation, restarts=args.restarts,
+                         callback=lambda k, info: print(
+                             f"step {k}: J = {float(info['objective']):.5g}", flush=True))
     (out / "burn.json").write_text(json.dumps(jsonable(rep), indent=1))
     print(json.dumps(jsonable({k: rep[k] for k in ("gradient_check", "modes", "problem")
                                if k in rep}), indent=1))
@@ -76,7 +76,8 @@ def main(argv=None):
         if k in rep:
             print(k, json.dumps(jsonable({q: rep[k].get(q) for q in
                                           ("start", "start_objectives", "step",
-                                           "adam_best_objective", "polish", "grid")})),
+                                           "adam_best_objective", "polish", "restarts",
+                                           "grid", "robust_optimum_objective")})),
                   flush=True)
 
     # trade-off 1: the classical shapers at lower thrust levels (longer burns, same delta-v)
@@ -97,28 +98,49 @@ def main(argv=None):
     box = mn.free_box(args.knots)
     lon = rep["modes"]["longitudinal"]
     period = 2 * math.pi / (lon["omega"] * math.sqrt(1 - lon["zeta"] ** 2))
-    starts = mn.start_candidates(sc, args.knots, period)
-    starts["nominal_optimum"] = np.clip(np.array(list(rep["optimum"]["x"].values())),
-                                        np.asarray(box.lower) + 1e-3, np.asarray(box.upper) - 1e-3)
+    x_nominal = np.clip(np.array(list(rep["optimum"]["x"].values())),
+                        np.asarray(box.lower) + 1e-3, np.asarray(box.upper) - 1e-3)
     for c in [float(v) for v in args.caps.split(",") if v]:
         cap = min(c * tau0, float(sc.coast_start))
         t1 = time.perf_counter()
         prob = mn.BurnDesignProblem(sc, args.knots, max_burn_time=cap)
+        starts = mn.start_candidates(sc, args.knots, period, max_burn_time=cap)
+        starts["nominal_optimum"] = x_nominal
         d = mn.design_burn(prob, box, starts, steps=args.trade_steps,
-                           polish_iterations=args.polish)
+                           polish_iterations=args.polish, restarts=args.trade_restarts)
         prof = prob.profile(jnp.asarray(d["x"]))
         m = mn.evaluate_profile(sc, prof)
+        g = d["grid"]
         trade["optimum"].append({"cap": cap, "burn_time": float(prof.t[-1]),
-                                 "feasible": d["feasible"], "start": d["start"], **m,
+                                 "feasible": d["feasible"], "start": d["start"],
+                                 "start_objectives": d["start_objectives"], **m,
+                                 "restarts": d["restarts"], "grid_confirmed": g["confirmed"],
+                                 "grid_best_neighbour": g["best_neighbour_objective"],
                                  "thrust_profile": prof.as_dict()})
         print(f"cap {cap:.1f} s: burn {float(prof.t[-1]):.1f} s, J {m['objective']:.4g}, "
-              f"Tmin {m['min_tension']:.3g}, feasible {d['feasible']}, start {d['start']} "
+              f"Tmin {m['min_tension']:.3g}, feasible {d['feasible']}, start {d['start']}, "
+              f"restarts {len(d['restarts'])}, confirmed {g['confirmed']} "
               f"({time.perf_counter() - t1:.0f} s)", flush=True)
+    # the nominal optimum against every other design evaluated on the nominal fuel
+    others = {e["name"]: e["objective"] for e in rep["shapers"]}
+    others |= {f"cap {e['cap']:.1f} s": e["objective"] for e in trade["optimum"]}
+    others |= {f"{e['name']} at {e['level']} F_max": e["objective"] for e in trade["shapers"]}
+    if "robust" in rep:
+        others["robust"] = rep["robust"]["objective"]
+    best_other = min(others, key=others.get)
+    trade["nominal_vs_others"] = {"nominal": rep["optimum"]["objective"],
+                                  "best_other": best_other,
+                                  "best_other_objective": others[best_other],
+                                  "nominal_is_lowest": rep["optimum"]["objective"]
+                                  <= others[best_other]}
+    print("nominal vs others", trade["nominal_vs_others"], flush=True)
     (out / "tradeoff.json").write_text(json.dumps(jsonable(trade), indent=1))
     terms = {e["name"]: decomposition(sc, e) for e in rows}
+    terms |= {f"cap {e['cap']:.1f} s": decomposition(sc, e) for e in trade["optimum"]}
     for k, v in terms.items():
         print(f"{k:>14}: ringing {v['ringing']:.3e}  closing {v['closing']:.4e}  angles "
-              f"{v['angles']:.3e}  (J {v['total']:.4e})", flush=True)
+              f"{v['angles']:.3e}  (J {v['total']:.4e})  min tension on the hold "
+              f"{v['min_tension_on_hold']:.3g} N", flush=True)
     (out / "terms.json").write_text(json.dumps(jsonable(terms), indent=1))
     _figures(out, sc, rows, trade, rep)
     print(f"total {time.perf_counter() - t0:.0f} s")
@@ -137,8 +159,17 @@ def decomposition(sc, e) -> dict:
     v = float(mn.closing_speed(t, D, coast_start=float(sc.coast_start)))
     closing = 0.5 * (v / float(sc.speed_scale)) ** 2
     total = float(mn.burn_objective(t, D, a[:, 0], a[:, 1], a[:, 2], a[:, 3], **kw))
+    # the hold: from the end of a first ramp up (the second knot when F rises there, else
+    # t = 0) to the start of the final ramp down (the last knot with F > 0), at any thrust
+    # level (min_tension counts F >= 2 T_min only)
+    tk, Fk = np.asarray(p.t), np.asarray(p.F)
+    hold = ((t >= (tk[1] if Fk[0] < Fk[1] else tk[0]))
+            & (t <= tk[np.flatnonzero(Fk > 0)[-1]]))
+    F = np.asarray(p(r.ts))[hold]
     return {"ringing": ring - closing, "closing": closing, "angles": total - ring,
-            "total": total, "closing_speed": v}
+            "total": total, "closing_speed": v,
+            "min_tension_on_hold": float(np.min(np.asarray(r.tension)[hold])),
+            "thrust_on_hold": [float(np.min(F)), float(np.max(F))]}
 
 
 def _figures(out, sc, rows, trade, rep):

@@ -13,9 +13,7 @@ fresh validation sample of fuel masses. Writes ``tow_nominal.json``, ``tow_robus
         [--robust-steps 120] [--members 4] [--validation 16] [--grid-points 3]
 """
 
-import argparse
 import json
-from pathlib import Path
 
 import matplotlib
 
@@ -23,7 +21,7 @@ matplotlib.use("Agg")
 import equinox as eqx
 import jax.numpy as jnp
 import matplotlib.pyplot as plt
-from _common import jsonable
+from _common import design_parser, jsonable, output_dir
 
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.design import TowDesignProblem, tow_report
@@ -31,18 +29,14 @@ from tether_jax.design.plotting import plot_grid, plot_history, plot_tow_runs
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="out/design_tow")
-    ap.add_argument("--steps", type=int, default=100)
+    ap = design_parser(__doc__, "out/design_tow", steps=100, validation=16)
     ap.add_argument("--robust-steps", type=int, default=120)
     ap.add_argument("--members", type=int, default=4, help="fuel masses inside the loss")
-    ap.add_argument("--validation", type=int, default=16, help="fresh fuel masses")
     ap.add_argument("--grid-points", type=int, default=3)
     ap.add_argument("--min-tension", type=float, default=0.5)
     ap.add_argument("--horizon", type=float, default=3000.0)
     args = ap.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args)
     common = dict(min_tension=args.min_tension, horizon=args.horizon,
                   grid_points=args.grid_points)
     nominal = tow_report(steps=args.steps, **common)

@@ -86,16 +86,19 @@ def test_start_candidates_inside_box_and_exact_delta_v():
     sc = mn.BurnScenario(delta_v=0.05, F_max=10.0)
     box = mn.free_box(3)
     lo, hi = np.asarray(box.lower), np.asarray(box.upper)
-    c = mn.start_candidates(sc, 3, period=8.64)
+    c = mn.start_candidates(sc, 3, period=8.64, max_burn_time=100.0)
     assert set(c) == {"trapezoid", "period_ramps", "slow_ramp_down", "full_thrust",
-                      "half_level_ramps", "quarter_level_ramps"}
+                      "half_level_ramps", "quarter_level_ramps", "filling_ramps"}
     for x in c.values():
         assert np.all(x > lo) and np.all(x < hi)
         p = mn.free_profile(sc, jnp.asarray(x), 3)
         assert math.isclose(float(p.impulse(1e5)), float(sc.impulse), rel_tol=1e-12)
-    p = mn.free_profile(sc, jnp.asarray(c["period_ramps"]), 3)
-    assert float(p.t[1]) == pytest.approx(8.64, rel=1e-9)  # ramp up over one period
-    assert float(p.t[3] - p.t[2]) == pytest.approx(8.64, rel=1e-9)
+    for name, burn in (("period_ramps", None), ("filling_ramps", 97.0)):
+        p = mn.free_profile(sc, jnp.asarray(c[name]), 3)
+        assert float(p.t[1]) == pytest.approx(8.64, rel=1e-9)  # ramp up over one period
+        assert float(p.t[3] - p.t[2]) == pytest.approx(8.64, rel=1e-9)
+        if burn is not None:  # the burn fills 0.97 of the cap
+            assert float(p.t[3]) == pytest.approx(burn, rel=1e-9)
 
 
 class _Quadratic(eqx.Module):
@@ -127,6 +130,32 @@ def test_star_grid_verdict_on_an_analytic_problem():
     off = mn.star_grid(_Quadratic(), box, np.array([1.0, 1.5]))  # feasible, not optimal
     assert off["centre_feasible"] and not off["confirmed"]
     assert off["best_neighbour_objective"] < off["centre_objective"]
+
+
+def test_refine_restarts_from_candidates_and_grid_neighbours():
+    """refine_burn: a lower candidate first, then polish restarts from the star grid's
+    lower neighbour until the grid confirms, never more than `restarts`, never uphill."""
+    from tether_jax.design._optim import Box
+    box = Box(("a", "b"), [0.0, 0.0], [3.0, 5.0], (False, False))
+    prob = _Quadratic()
+
+    def design(x):
+        return {"x": np.asarray(x), "objective": float(prob(jnp.asarray(x)).objective),
+                "multipliers": np.zeros(1), "scale": 1.0, "feasible": True}
+
+    d0 = design([0.6, 0.9])
+    d = mn.refine_burn(prob, box, d0, restarts=1, polish_iterations=1, polish_rounds=1,
+                       candidates={"other": np.array([1.0, 1.0]), "worse": np.array([0.1, 4.0])})
+    assert [r["from"] for r in d["restarts"]] == ["other"] and d["restarts"][0]["improved"]
+    assert d["objective"] <= float(prob(jnp.array([1.0, 1.0])).objective)
+    assert not d["grid"]["confirmed"]  # one restart allowed: stopped before the optimum
+    d = mn.refine_burn(prob, box, d0, restarts=6, polish_iterations=1, polish_rounds=1)
+    J = [r["objective"] for r in d["restarts"]]
+    assert 1 <= len(J) <= 6 and all(b <= a for a, b in zip(J, J[1:], strict=False))
+    assert {r["from"] for r in d["restarts"]} == {"grid_neighbour"}
+    assert d["objective"] < d0["objective"]
+    done = mn.refine_burn(prob, box, design([1.5, 2.25]), restarts=3)
+    assert done["grid"]["confirmed"] and done["restarts"] == []
 
 
 def test_tension_constraint_covers_the_reported_min_tension():
@@ -191,14 +220,18 @@ def _check_series(sc, entry, out):
     p = ThrustProfile.from_json(entry["thrust_profile"])
     t = np.asarray(out["t"])
     on = np.asarray(p(t)) >= 2.0 * float(sc.min_tension)
-    tmin = float(np.min(np.asarray(out["tension"])[on]))
+    # no thrusting save (a burn below 2 T_min throughout): min_tension is inf (JSON null)
+    tmin = float(np.min(np.asarray(out["tension"])[on])) if on.any() else math.inf
+    if entry["min_tension"] is None:
+        entry = entry | {"min_tension": math.inf}
     J = float(mn.burn_objective(t, np.asarray(out["tug_debris_distance"]),
                                 *(np.asarray(out[k]) for k in ("theta", "alpha", "phi", "beta")),
                                 coast_start=float(sc.coast_start),
                                 stretch_scale=float(sc.stretch_scale),
                                 speed_scale=float(sc.speed_scale)))
     assert tmin == pytest.approx(entry["min_tension"], rel=1e-2, abs=1e-6)
-    assert out["min_tug_debris_distance"] == pytest.approx(entry["min_tug_debris_distance"], rel=1e-2)
+    assert out["min_tug_debris_distance"] == pytest.approx(entry["min_tug_debris_distance"],
+                                                           rel=1e-2)
     assert J == pytest.approx(entry["objective"], rel=1e-2)
 
 
@@ -223,7 +256,11 @@ def test_cli_errors(capsys):
                        "optimise tow"),
                       (["optimise", "tow", "--delta-v", "0.1"], "--manoeuvre burn"),
                       (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
-                        "--knots", "1"], "--knots")):
+                        "--knots", "1"], "--knots"),
+                      (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
+                        "--grid-restarts", "11"], "--grid-restarts"),
+                      (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
+                        "--x0", "x.json"], "--x0")):
         assert cli_main(argv) == 2
         err = capsys.readouterr().err
         assert msg in err and len(err.strip().splitlines()) == 1, err

@@ -3,8 +3,10 @@
 The spatial elastic tow delivers ``--delta-v`` within ``--max-thrust`` and coasts; the
 step, Posicast, ZV, ZVD, multi-mode ZVD and bang-off-bang burns (from the model's own
 frequencies) and a gradient-designed free profile (``--steps`` Adam steps, default 60,
-then a BFGS polish; ``--robust K``: also over K fuel masses and fills) are each re-simulated and reported with the ``tow simulate``
-arguments that reproduce them (:mod:`tether_jax.design.manoeuvre`).
+then a BFGS polish and at most ``--grid-restarts K`` polish restarts from a lower
+neighbour of the star grid, default 3; ``--robust K``: also over K fuel masses and fills)
+are each re-simulated and reported with the ``tow simulate`` arguments that reproduce
+them (:mod:`tether_jax.design.manoeuvre`).
 """
 
 from ._common import CliError, check_size, emit_json, finite_float, progress_callback
@@ -46,7 +48,8 @@ def refuse(args) -> None:
     for k in _BURN_ONLY + ("compare_shapers",):
         v = getattr(args, k)
         if v not in (None, False):
-            raise CliError(f"--{k.replace('_', '-')} applies to `optimise tow --manoeuvre burn` only")
+            flag = "--" + k.replace("_", "-")
+            raise CliError(f"{flag} applies to `optimise tow --manoeuvre burn` only")
 
 
 def run(args) -> int:
@@ -64,6 +67,9 @@ def run(args) -> int:
     if knots < 2 or knots > 30:
         raise CliError(f"--knots must be in [2, 30], got {knots}")
     steps = 60 if args.steps is None else args.steps
+    restarts = 3 if args.grid_restarts is None else args.grid_restarts
+    if not 0 <= restarts <= 10:
+        raise CliError(f"--grid-restarts must be in [0, 10], got {restarts}")
     check_size("--steps", steps, 1, lambda k: 4096 * k)
     check_size("--robust", max(args.robust, 1), 1, lambda m: 2**24 * m)
 
@@ -83,14 +89,16 @@ def run(args) -> int:
     callback, close = progress_callback(args, steps, "optimise burn")
     rep = mn.burn_report(scenario, classical, knots=knots, steps=steps,
                          learning_rate=args.learning_rate or 0.05, robust=args.robust,
-                         seed=args.seed, check=not args.no_check, callback=callback)
+                         seed=args.seed, check=not args.no_check, restarts=restarts,
+                         callback=callback)
     close()
     if not args.compare_shapers:
         rep.pop("shapers")
     if args.json:
         emit_json(rep)
     else:
-        rows = rep.get("shapers", []) + [rep["optimum"]] + ([rep["robust"]] if "robust" in rep else [])
+        rows = rep.get("shapers", []) + [rep["optimum"]] + [rep[k] for k in ("robust",)
+                                                              if k in rep]
         for e in rows:
             print(f"{e['name']:>14}: objective {e['objective']:.4g}, closing speed "
                   f"{e['closing_speed']:.4g} m/s, min tension {e['min_tension']:.4g} N, "

@@ -105,7 +105,8 @@ def register(subparsers) -> None:
     p.add_argument("--grid-restarts", type=int, default=None, metavar="K",
                    help="deploy: restart the optimiser (--steps steps) from the grid's best "
                         "point while the grid around the optimum finds a lower feasible one, "
-                        "at most K times (0: the grid only reports; default 1)")
+                        "at most K times (0: the grid only reports; default 1); tow "
+                        "--manoeuvre burn: the same with the polish (default 3)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar (shown on a terminal only)")
     _manoeuvre.add_args(p)
@@ -233,10 +234,9 @@ def _write(args, rep: dict, runs: dict, min_tension: float) -> list[str]:
 def run_optimise(args) -> int:
     """Handler of ``tether-jax optimise``."""
     if args.manoeuvre is not None:
-        for flag, v in (("--x0", args.x0), ("--grid-restarts", args.grid_restarts)):
-            if v is not None:
-                raise CliError(f"{flag} applies to `optimise deploy` only")
-        return _manoeuvre.run(args)
+        if args.x0 is not None:
+            raise CliError("--x0 applies to `optimise deploy` only")
+        return _manoeuvre.run(args)  # --grid-restarts: the burn's polish restarts
     _manoeuvre.refuse(args)
     _validate(args)
     import equinox as eqx

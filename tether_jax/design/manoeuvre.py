@@ -41,8 +41,9 @@ duration ``tau`` is fixed by the impulse, so the velocity change holds exactly; 
 robust (objective averaged over a Monte-Carlo of fuel mass ``m3`` and fill -- the fuel
 pendulum's length ``l3`` -- with ``vmap`` inside the loss, constraints on every member).
 :func:`design_burn` starts from the best feasible of :func:`start_candidates` (among them
-ramps one longitudinal period long), runs Adam with a decaying step, then a BFGS
-:func:`polish`; :func:`star_grid` checks the result.
+ramps one longitudinal period long and ramps whose burn fills the allowed time), runs Adam
+with a decaying step, then a BFGS :func:`polish`; :func:`star_grid` checks the result and
+:func:`refine_burn` restarts the polish from a lower neighbour (a bounded number of times).
 """
 
 import math
@@ -184,7 +185,8 @@ class BurnScenario(eqx.Module):
         self.params = TowParams() if params is None else params
         self.line = TetherLine(EA=1e4, tether_damping=300.0) if line is None else line
         f = lambda v: jnp.asarray(float(v))
-        self.alpha0, self.beta0, self.delta_v, self.F_max = f(alpha0), f(beta0), f(delta_v), f(F_max)
+        self.alpha0, self.beta0 = f(alpha0), f(beta0)
+        self.delta_v, self.F_max = f(delta_v), f(F_max)
         self.min_tension, self.min_distance = f(min_tension), f(min_distance)
         self.coast_start, self.t_end = f(coast_start), f(t_end)
         self.n_out, self.rtol, self.atol = n_out, rtol, atol
@@ -356,7 +358,8 @@ def free_start(knots: int) -> np.ndarray:
     return np.concatenate([s, np.ones(knots)])
 
 
-def start_candidates(scenario: BurnScenario, knots: int, period: float) -> dict:
+def start_candidates(scenario: BurnScenario, knots: int, period: float,
+                     max_burn_time: float | None = None) -> dict:
     """Start designs of the free profile, strictly inside :func:`free_box`:
 
     - ``trapezoid``: :func:`free_start`;
@@ -368,10 +371,13 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float) -> dict:
     - ``full_thrust``: ``0.98 F_max`` throughout, the shortest ramp down (the shortest
       burns);
     - ``half_level_ramps``, ``quarter_level_ramps``: ``period_ramps`` at half and a
-      quarter of that thrust (longer burns of the same impulse).
+      quarter of that thrust (longer burns of the same impulse);
+    - ``filling_ramps``: ``period_ramps`` at the thrust whose burn lasts ``0.97
+      max_burn_time`` [s] (default ``coast_start``; at most ``0.98 F_max``): the longest
+      burn of the family that fits the cap.
 
-    Segment ratios outside ``[0.2, 5]`` are clipped (the burn then differs from the
-    intended ramps but keeps ``delta_v``).
+    Segment ratios are scaled to their geometric centre and clipped to ``[0.2, 5]``
+    (beyond a ratio of 25 the burn differs from the intended ramps but keeps ``delta_v``).
     """
     hi, lo = 0.98, 0.02
     out = {"trapezoid": free_start(knots)}
@@ -388,17 +394,21 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float) -> dict:
             u = np.concatenate([[up], np.full(inner, hold / inner), [down]])
         else:  # two knots: (F0, F1, 0) -- ramp up, ramp down
             u = np.array([up, down])
-        u = np.clip(u / np.mean(u), 0.2 + 1e-3, 5.0 - 1e-3)
+        u = np.clip(u / math.sqrt(u.min() * u.max()), 0.2 + 1e-3, 5.0 - 1e-3)
         return np.concatenate([s, u])
 
     out["period_ramps"] = ramps(period, period)
     out["slow_ramp_down"] = ramps(period, 3 * period)
     u = np.ones(knots)
     u[-1] = 0.2 + 1e-3
-    out["full_thrust"] = np.concatenate([np.full(knots, hi), np.clip(u / np.mean(u), 0.2 + 1e-3,
-                                                                         5.0 - 1e-3)])
+    u = np.clip(u / np.mean(u), 0.2 + 1e-3, 5.0 - 1e-3)
+    out["full_thrust"] = np.concatenate([np.full(knots, hi), u])
     out["half_level_ramps"] = ramps(period, period, 0.5)
     out["quarter_level_ramps"] = ramps(period, period, 0.25)
+    # the burn up + hold + down = T lasts T when top (T - period) = area - lo period / 2
+    T = 0.97 * float(scenario.coast_start if max_burn_time is None else max_burn_time)
+    top = (area - 0.5 * lo * period) / max(T - period, 1e-9) if T > 2 * period else hi
+    out["filling_ramps"] = ramps(period, period, min(top, hi) / hi)
     return out
 
 
@@ -558,19 +568,24 @@ class BurnDesignProblem(eqx.Module):
 
 def design_burn(problem: "BurnDesignProblem", box: Box, starts: dict, *, steps: int = 60,
                 learning_rate: float = 0.05, decay: float = 0.1, polish_iterations: int = 15,
-                polish_rounds: int = 4, callback=None) -> dict:
+                polish_rounds: int = 4, restarts: int = 0, grid_half_width: float = 0.02,
+                callback=None) -> dict:
     """Optimise one burn problem: the best feasible of the ``starts`` (``{name: x}``;
     else the least infeasible), Adam on the augmented Lagrangian
     (:func:`tether_jax.design.optimise`) with the step decaying exponentially from
     ``learning_rate`` to ``decay * learning_rate`` over ``steps``, then :func:`polish`
-    from Adam's best feasible iterate with the final multipliers.
+    from Adam's best feasible iterate with the final multipliers; with ``restarts > 0``
+    then :func:`refine_burn` (the star grid, and polish restarts from its best neighbour
+    while the grid finds a lower feasible one, at most ``restarts`` times).
 
     A start whose Jacobian solve fails counts as infeasible; when a solve fails inside an
     Adam step (``adam_error``), the polish starts from the start design instead.
 
     Returns:
         ``{"x", "objective", "feasible", "start", "start_objectives", "adam":
-        OptimisationResult or None, "adam_error", "polish": polish dict, "from_polish"}``.
+        OptimisationResult or None, "adam_error", "polish": polish dict, "from_polish",
+        "multipliers", "scale"}``, with ``restarts > 0`` also ``"grid"`` (the final
+        :func:`star_grid`) and ``"restarts"`` (:func:`refine_burn`'s records).
     """
     import optax
 
@@ -606,10 +621,76 @@ def design_burn(problem: "BurnDesignProblem", box: Box, starts: dict, *, steps: 
     use_pol = pol is not None and pol["feasible"] and (not adam_ok or
                                                       pol["objective_best"] < adam_J)
     x = pol["x_best"] if use_pol else x_adam
-    return {"x": np.asarray(x), "objective": pol["objective_best"] if use_pol else adam_J,
-            "feasible": bool(adam_ok or use_pol), "start": start,
-            "start_objectives": {k: v[0] for k, v in scored.items()}, "adam": res,
-            "adam_error": adam_error, "polish": pol, "from_polish": bool(use_pol)}
+    d = {"x": np.asarray(x), "objective": pol["objective_best"] if use_pol else adam_J,
+         "feasible": bool(adam_ok or use_pol), "start": start,
+         "start_objectives": {k: v[0] for k, v in scored.items()}, "adam": res,
+         "adam_error": adam_error, "polish": pol, "from_polish": bool(use_pol),
+         "multipliers": np.asarray(pol["multipliers"] if pol is not None else lam),
+         "scale": scale}
+    if restarts > 0:
+        d = refine_burn(problem, box, d, restarts=restarts, half_width=grid_half_width,
+                        polish_iterations=max(polish_iterations, 1), polish_rounds=polish_rounds)
+    return d
+
+
+def refine_burn(problem: "BurnDesignProblem", box: Box, design: dict, *, restarts: int,
+                candidates: dict | None = None, half_width: float = 0.02,
+                polish_iterations: int = 15, polish_rounds: int = 4) -> dict:
+    """Converge a design of :func:`design_burn` by restarts: first from each feasible
+    ``candidates`` design (``{name: x}``, e.g. another problem's optimum) that is lower
+    here, then while the :func:`star_grid` around the design finds a feasible neighbour
+    with a lower objective, from that neighbour; each restart is a :func:`polish` (with
+    the design's last multipliers) whose best point replaces the design when lower. At
+    most ``restarts`` restarts in all: the objective never rises, and the design ends
+    *confirmed* when its star grid finds no lower neighbour.
+
+    Returns:
+        ``design`` updated (``x``, ``objective``, ``multipliers``), with ``"grid"`` (the
+        final star grid) and ``"restarts"``: one record per restart ``{"from",
+        "start_objective", "objective", "polish_evaluations", "improved"}``.
+    """
+    from ._optim import evaluate_with_jacobian
+
+    d = dict(design)
+    recs = list(d.get("restarts", []))
+    lo, hi = np.asarray(box.lower), np.asarray(box.upper)
+    margin = 1e-6 * (hi - lo)
+    try:  # compare on one program: the design's objective as the polish and the grid see it
+        ev = evaluate_with_jacobian(problem, jnp.asarray(d["x"], float))[0]
+        if bool(ev.success) and math.isfinite(float(ev.objective)):
+            d["objective"] = float(ev.objective)
+    except _SOLVE_ERRORS:
+        pass
+
+    def restart(name, x0, J0):
+        x0 = np.clip(np.asarray(x0, float), lo + margin, hi - margin)
+        pol = polish(problem, box, x0, d["multipliers"], scale=d["scale"],
+                     iterations=polish_iterations, rounds=polish_rounds)
+        J = pol["objective_best"] if pol["feasible"] else J0
+        better = J < d["objective"]
+        recs.append({"from": name, "start_objective": float(J0), "objective": float(J),
+                     "polish_evaluations": len(pol["history"]), "improved": bool(better)})
+        if better:
+            d.update(x=np.asarray(pol["x_best"] if pol["feasible"] else x0), objective=float(J),
+                     multipliers=np.asarray(pol["multipliers"]), feasible=True)
+
+    for name, x in (candidates or {}).items():
+        if len(recs) >= restarts:
+            break
+        try:
+            ev, _ = evaluate_with_jacobian(problem, jnp.asarray(x, float))
+        except _SOLVE_ERRORS:
+            continue
+        J = float(ev.objective)
+        if bool(ev.success) and float(jnp.max(ev.constraints)) <= 0 and J < d["objective"]:
+            restart(name, x, J)
+    g = star_grid(problem, box, d["x"], half_width)
+    while not g["confirmed"] and g["centre_feasible"] and len(recs) < restarts:
+        i = int(np.argmin(np.where(g["feasible"][1:], g["objective"][1:], np.inf))) + 1
+        restart("grid_neighbour", g["x"][i], g["objective"][i])
+        g = star_grid(problem, box, d["x"], half_width)
+    d["grid"], d["restarts"] = g, recs
+    return d
 
 
 def _design_record(d: dict) -> dict:
@@ -623,7 +704,16 @@ def _design_record(d: dict) -> dict:
     if pol is not None:
         out["polish"] = {"evaluations": len(pol["history"]), "objective": pol["objective_best"],
                          "used": d["from_polish"], "final_grad_norm": pol["grad_norm"]}
+    if "restarts" in d:
+        out["restarts"] = d["restarts"]
+    if "grid" in d:
+        out["grid"] = _grid_record(d["grid"])
     return out
+
+
+def _grid_record(g: dict) -> dict:
+    return {k: g[k] for k in ("members", "centre_objective", "best_neighbour_objective",
+                              "confirmed", "failed_members", "vmapped")}
 
 
 def star_grid(problem: BurnDesignProblem, box: Box, centre, half_width: float = 0.02,
@@ -707,7 +797,7 @@ def burn_setup(delta_v: float, *, F_max: float = 10.0, coast_horizon: float = 10
 def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, steps: int = 60,
                 learning_rate: float = 0.05, polish_iterations: int = 15, robust: int = 0,
                 seed: int = 0, validation_members: int = 8, check: bool = True,
-                grid: bool = True, callback=None) -> dict:
+                grid: bool = True, restarts: int = 3, callback=None) -> dict:
     """Classical shapers and the gradient-designed burn on one scenario.
 
     The shapers (``classical``, from :func:`burn_setup`) and the nominal optimum of
@@ -716,22 +806,28 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
     :func:`tether_jax.design.optimise`, BFGS :func:`polish`), each re-simulated
     (:func:`evaluate_profile`); with ``robust >= 2`` also the robust optimum over
     ``robust`` fuel members (mass and fill, :func:`fuel_fill_sample` with ``seed``),
-    started from the best of the nominal optimum and the start candidates, and every profile's mean / worst objective over
-    ``validation_members`` fresh members. ``check``: autodiff vs central differences of
-    ``(objective, constraints)`` at the start; ``grid``: :func:`star_grid` around each
-    optimum.
+    started from the best of the nominal optimum and the start candidates, and every
+    profile's mean / worst objective over ``validation_members`` fresh members.
+    ``check``: autodiff vs central differences of ``(objective, constraints)`` at the
+    start; ``grid``: :func:`star_grid` around each optimum, with at most ``restarts``
+    restarts of :func:`refine_burn` from a lower neighbour per design, and for the
+    nominal design once more from the robust optimum when that is lower on the nominal
+    fuel (``optimum["robust_optimum_objective"]``; at most ``restarts`` more).
 
     Returns:
         the JSON-able dict of ``tether-jax optimise tow --manoeuvre burn --json``.
     """
     import jax.random as jr
 
-    from ._optim import check_design_gradient
+    from ._optim import check_design_gradient, evaluate_with_jacobian
 
     cl = classical
     key = jr.key(seed)
     fresh = fuel_fill_sample(validation_members, key=jr.fold_in(key, 1)) if robust >= 2 else None
-    stats = (lambda p: sample_statistics(scenario, p, *fresh)) if fresh is not None else (lambda p: None)
+
+    def stats(p):
+        return sample_statistics(scenario, p, *fresh) if fresh is not None else None
+
     shaper_rows = [_entry(scenario, k, p, stats(p)) for k, p in cl["profiles"].items()]
     box = free_box(knots)
     problem = BurnDesignProblem(scenario, knots)
@@ -744,41 +840,48 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
         rep["gradient_check"] = {"max_rel_error": gc["max_rel_error"],
                                  "rel_error": [float(v) for v in gc["rel_error"]],
                                  "outputs": ["objective", "tension", "distance", "burn_end"]}
-    d = design_burn(problem, box, starts, steps=steps, learning_rate=learning_rate,
-                    polish_iterations=polish_iterations, callback=callback)
-    opt_prof = problem.profile(jnp.asarray(d["x"]))
-    rep["optimum"] = _entry(scenario, "optimum", opt_prof, stats(opt_prof)) | {
-        "x": box.as_dict(d["x"])} | _design_record(d)
-    if grid:
-        g = star_grid(problem, box, d["x"])
-        rep["optimum"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
-                                                   "best_neighbour_objective", "confirmed",
-                                                   "failed_members", "vmapped")}
+    n_restarts = restarts if grid else 0
+    kw = dict(steps=steps, learning_rate=learning_rate, polish_iterations=polish_iterations,
+              restarts=n_restarts)
+    d = design_burn(problem, box, starts, callback=callback, **kw)
+    if grid and "grid" not in d:
+        d["grid"] = star_grid(problem, box, d["x"])
     if robust >= 2:
         m3, l3 = fuel_fill_sample(robust, key=key)
         rob = BurnDesignProblem(scenario, knots, m3, l3)
         xr0 = np.clip(d["x"], np.asarray(box.lower) + 1e-3, np.asarray(box.upper) - 1e-3)
-        dr = design_burn(rob, box, {"nominal_optimum": xr0} | starts, steps=steps,
-                         learning_rate=learning_rate, polish_iterations=polish_iterations)
+        dr = design_burn(rob, box, {"nominal_optimum": xr0} | starts, **kw)
+        if grid and "grid" not in dr:
+            dr["grid"] = star_grid(rob, box, dr["x"])
+        try:  # the robust optimum on the nominal fuel: restart the nominal there if lower
+            ev = evaluate_with_jacobian(problem, jnp.asarray(dr["x"]))[0]
+            J_rob = float(ev.objective) if bool(ev.success) else math.inf
+        except _SOLVE_ERRORS:
+            J_rob = math.inf
+        if grid and J_rob < d["objective"]:
+            d = refine_burn(problem, box, d, restarts=len(d.get("restarts", [])) + max(
+                n_restarts, 1), candidates={"robust_optimum": dr["x"]},
+                polish_iterations=max(polish_iterations, 1))
+    opt_prof = problem.profile(jnp.asarray(d["x"]))
+    rep["optimum"] = _entry(scenario, "optimum", opt_prof, stats(opt_prof)) | {
+        "x": box.as_dict(d["x"])} | _design_record(d)
+    if robust >= 2:
+        rep["optimum"]["robust_optimum_objective"] = J_rob
         rprof = rob.profile(jnp.asarray(dr["x"]))
         rep["robust"] = _entry(scenario, "robust", rprof, stats(rprof)) | {
             "x": box.as_dict(dr["x"]), "members": robust, "fuel_m3": [float(v) for v in m3],
             "fuel_l3": [float(v) for v in l3]} | _design_record(dr)
-        if grid:
-            g = star_grid(rob, box, dr["x"])
-            rep["robust"]["grid"] = {k: g[k] for k in ("members", "centre_objective",
-                                                      "best_neighbour_objective", "confirmed",
-                                                      "failed_members", "vmapped")}
     rep["modes"] = {"longitudinal": cl["longitudinal"], "swing": cl["swing"]}
     rep["problem"] = {"delta_v": float(scenario.delta_v), "F_max": float(scenario.F_max),
-                      "impulse": float(scenario.impulse), "min_tension": float(scenario.min_tension),
+                      "impulse": float(scenario.impulse),
+                      "min_tension": float(scenario.min_tension),
                       "thrusting_threshold": 2.0 * float(scenario.min_tension),
                       "min_distance": float(scenario.min_distance),
                       "coast_start": float(scenario.coast_start), "t_end": float(scenario.t_end),
                       "stretch_scale": float(scenario.stretch_scale),
                       "speed_scale": float(scenario.speed_scale), "angle_scale": ANGLE_SCALE,
                       "knots": knots, "steps": steps, "polish_iterations": polish_iterations,
-                      "robust": robust, "seed": seed,
+                      "restarts": n_restarts, "robust": robust, "seed": seed,
                       "validation_members": validation_members if robust >= 2 else 0}
     rep["simulate_args"] = scenario.simulate_args()
     return rep
