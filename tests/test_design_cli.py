@@ -50,7 +50,10 @@ def test_tiny_deploy_run_writes_outputs(scenario, n_vars, tmp_path, capsys):
     assert summary["gradient_check_max_rel_error"] is None
     assert summary["problem"]["scenario"] == scenario
     hist = json.loads((out / "history.json").read_text())
-    assert len(hist["objective"]) == 3 and len(hist["x"][0]) == n_vars
+    runs = len(summary["restarts"])  # the default --grid-restarts 1: one or two runs
+    assert runs in (1, 2) and summary["restarts"][-1]["stop"] is not None
+    assert len(hist["objective"]) == 3 * runs and len(hist["x"][0]) == n_vars
+    assert hist["restart"] == [r for r in range(runs) for _ in range(3)]
     opt = json.loads((out / "optimum.json").read_text())
     # the best iterate is chosen on the optimiser's own evaluations: exact
     assert hist["objective"][opt["optimum"]["step"]] <= hist["objective"][0]
