@@ -139,7 +139,7 @@ def test_bad_x0_file_exits_2_naming_the_key(scenario, params, message, tmp_path,
     (["optimise", "deploy", "--x0", "/nonexistent/x0.json"], "--x0: cannot read"),
     (["optimise", "tow", "--x0", "x0.json"], "--x0 applies to `optimise deploy` only"),
     (["optimise", "tow", "--grid-restarts", "1"],
-     "--grid-restarts applies to `optimise deploy` only"),
+     "--grid-restarts applies to `optimise deploy` and `optimise tow --manoeuvre burn` only"),
     (["optimise", "deploy", "--grid-restarts", "-1"], "--grid-restarts must be in [0, 10]"),
 ])
 def test_bad_restart_and_x0_arguments_exit_2(argv, message, capsys):

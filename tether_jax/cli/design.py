@@ -125,9 +125,11 @@ def _validate(args) -> None:
     check_size("--grid-points", args.grid_points, 2, lambda g: per_member * fuel * g**n_vars)
     if args.target == "deploy" and args.robust:
         raise CliError("--robust applies to `optimise tow` only")
-    for flag, v in (("--x0", args.x0), ("--grid-restarts", args.grid_restarts)):
-        if v is not None and args.target != "deploy":
-            raise CliError(f"{flag} applies to `optimise deploy` only")
+    if args.x0 is not None and args.target != "deploy":
+        raise CliError("--x0 applies to `optimise deploy` only")
+    if args.grid_restarts is not None and args.target != "deploy":
+        raise CliError("--grid-restarts applies to `optimise deploy` and `optimise tow "
+                       "--manoeuvre burn` only")
     if args.grid_restarts is not None and not 0 <= args.grid_restarts <= 10:
         raise CliError(f"--grid-restarts must be in [0, 10], got {args.grid_restarts}")
     if args.target == "tow" and args.scenario is not None:
