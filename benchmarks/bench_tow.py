@@ -27,8 +27,12 @@ Gradient (unless ``--no-gradient``): the tow design problem's objective and cons
 (:class:`tether_jax.design.TowDesignProblem`, nominal, 3000 s, 301 saves) evaluated
 (``gradient_forward_ms``) and with the optimiser's Jacobian
 (:func:`tether_jax.design.evaluate_with_jacobian`, forward mode: ``gradient_ms``),
-medians of interleaved runs, ``ratio_gradient_over_forward``; ``--gradient-reverse``
-adds ``jax.jacrev`` of the same (``gradient_reverse_ms``; slow to compile).
+medians of interleaved runs, ``ratio_gradient_over_forward``; the reverse-mode gradient
+of the optimiser's scalar loss (the augmented-Lagrangian merit: ``J^T w``, one forward and
+one reverse pass, ``jax.vjp``): ``gradient_merit_reverse_ms``,
+``ratio_gradient_merit_reverse_over_forward``; ``--gradient-reverse`` adds ``jax.jacrev``
+of the objective and constraint (``gradient_reverse_ms``). Compile times:
+``gradient_<kind>_first_call_s``.
 """
 
 import argparse
@@ -195,8 +199,21 @@ def _gradient(repeats, reverse):
 
         return jax.jacrev(f, has_aux=True)(x)
 
+    @eqx.filter_jit
+    def merit_vjp(p, x, w):
+        def f(x):
+            ev = p(x)
+            return _optim._as_vector(ev), ev
+
+        _, pull, ev = jax.vjp(f, x, has_aux=True)
+        return ev, pull(w)[0]
+
+    # the augmented-Lagrangian merit's gradient is J^T w with w = (1/s, mu max(0, lam/mu +
+    # g)) (design._optim._update): one forward and one reverse pass, whatever w is
+    w = jnp.ones(2)
     fns = {"forward": lambda: _optim.evaluate_design(prob, x),
-           "jacobian": lambda: _optim.evaluate_with_jacobian(prob, x)}
+           "jacobian": lambda: _optim.evaluate_with_jacobian(prob, x),
+           "merit_reverse": lambda: merit_vjp(prob, x, w)}
     if reverse:
         rj = eqx.filter_jit(rev)
         fns["reverse"] = lambda: rj(prob, x)
@@ -213,7 +230,9 @@ def _gradient(repeats, reverse):
     med = {k: statistics.median(v) for k, v in times.items()}
     out |= {"gradient_forward_ms": 1e3 * med["forward"], "gradient_ms": 1e3 * med["jacobian"],
             "ratio_gradient_over_forward": med["jacobian"] / med["forward"],
-            "ratio_gradient_over_forward_min": min(times["jacobian"]) / min(times["forward"])}
+            "ratio_gradient_over_forward_min": min(times["jacobian"]) / min(times["forward"]),
+            "gradient_merit_reverse_ms": 1e3 * med["merit_reverse"],
+            "ratio_gradient_merit_reverse_over_forward": med["merit_reverse"] / med["forward"]}
     if reverse:
         out |= {"gradient_reverse_ms": 1e3 * med["reverse"],
                 "ratio_gradient_reverse_over_forward": med["reverse"] / med["forward"]}

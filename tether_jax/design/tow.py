@@ -190,6 +190,16 @@ def default_tow_box() -> Box:
                (False, True, True, False))
 
 
+def _members(run, fuel_masses):
+    """``run(m3)`` for every fuel mass, stacked: ``vmap`` over a Monte-Carlo batch, a plain
+    call for one member. A vmapped solve of one member still pays for the batched loop
+    (every branch of every step selected instead of taken): the nominal design's
+    evaluation ran 2-4x slower vmapped (docs/performance.md)."""
+    if fuel_masses.shape[0] == 1:
+        return jax.tree.map(lambda a: a[None], run(fuel_masses[0]))
+    return jax.vmap(run)(fuel_masses)
+
+
 class TowDesignProblem(eqx.Module):
     """Objective and tension constraint of a tow design (a callable ``x -> Evaluation``).
 
@@ -308,7 +318,7 @@ class TowDesignProblem(eqx.Module):
         return twin
 
     def __call__(self, x: Float[Array, " 4"]) -> Evaluation:
-        runs = jax.vmap(lambda m3: self.run(x, m3))(self.fuel_masses)
+        runs = _members(lambda m3: self.run(x, m3), self.fuel_masses)
         objective = jnp.mean(jax.vmap(oscillation_measure)(runs.ts, runs.q))
         tmin = soft_min(runs.tension, self.softness)
         g = (self.min_tension - tmin) / self.min_tension
