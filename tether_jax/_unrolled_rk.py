@@ -10,8 +10,11 @@ field, more than the field itself (docs/performance.md). Here the stages are unr
 in its own ``lax.cond`` branch, which XLA keeps as a fusion boundary -- without it XLA
 fuses across the unrolled stages and duplicates the field's work (2-4x the operations).
 
-The price is compile time (the vector field is traced once per stage): use it for
-vmapped batches, where it pays; a single solve gains little over the looped version.
+The price is compile time: XLA compiles the vector field once per stage. JAX traces and
+lowers it once (the stages call one jitted function, :func:`_vf`): for the N = 40 chain's
+vmapped batch that cut tracing and lowering from 6.4 s to 2.4 s, the XLA compilation
+(10 s) unchanged (docs/performance.md). Use it for vmapped batches, where it pays; a
+single solve gains little over the looped version.
 """
 
 from typing import ClassVar
@@ -21,6 +24,12 @@ import equinox as eqx
 import equinox.internal as eqxi
 import jax
 import jax.numpy as jnp
+
+
+@eqx.filter_jit
+def _vf(terms, t, y, args):
+    """``terms.vf(t, y, args)``, traced once for all the stages of a step."""
+    return terms.vf(t, y, args)
 
 
 class UnrolledERK(dfx.AbstractAdaptiveSolver):
@@ -84,7 +93,7 @@ class UnrolledERK(dfx.AbstractAdaptiveSolver):
             ti = t0 + float(c) * (t1 - t0)
             fi = jax.lax.cond(
                 go,
-                lambda y, ti=ti: terms.vf(ti, y, args),
+                lambda y, ti=ti: _vf(terms, ti, y, args),
                 lambda y: jax.tree.map(jnp.zeros_like, y),
                 yi,
             )
