@@ -6,7 +6,7 @@ each target error, the cheapest setting whose final error is <= the target is re
 
     python benchmarks/bench_tow.py [--json] [--batch 1024] [--target 5e-11]
         [--targets 1e-6 1e-8] [--repeats 5] [--cpu-devices N] [--no-heyoka] [--no-scipy]
-        [--no-gradient] [--gradient-reverse]
+        [--single-solver dopri8_unrolled] [--no-gradient] [--gradient-reverse]
 
 tether_jax runs :func:`tether_jax.tow.simulate` (the generated lean equations, one array
 state, diffrax Dopri8) for one trajectory, and the same function vmapped over a batch of
@@ -69,7 +69,7 @@ def _pick(ladder, target):
 class Jax:
     """tether_jax: single solve and sharded batch through ``tow.simulate``."""
 
-    def __init__(self, params, model, batch_layout="scalars"):
+    def __init__(self, params, model, batch_layout="scalars", single_solver="dopri8"):
         import equinox as eqx
         import jax
         import jax.numpy as jnp
@@ -81,7 +81,8 @@ class Jax:
 
         def final(q0, rtol, batched=False):
             r = tj.tow.simulate(params, q0, t_end=T_END, n_out=2, model=model, rtol=rtol,
-                                atol=0.1 * rtol, throw=False, batched=batched)
+                                atol=0.1 * rtol, throw=False, batched=batched,
+                                solver="dopri8" if batched else single_solver)
             return jnp.concatenate([r.q[-1], r.qd[-1]]), r.num_steps
 
         self.single = eqx.filter_jit(final)
@@ -254,6 +255,9 @@ def main(argv=None):
     ap.add_argument("--heyoka-threads", type=int, default=os.cpu_count())
     ap.add_argument("--no-heyoka", action="store_true")
     ap.add_argument("--no-scipy", action="store_true")
+    ap.add_argument("--single-solver", default="dopri8",
+                    help="solver of the single trajectory (tether_jax.solve.SOLVERS), e.g. "
+                    "dopri8_unrolled: faster, slower to compile")
     ap.add_argument("--no-gradient", action="store_true")
     ap.add_argument("--gradient-reverse", action="store_true")
     a = ap.parse_args(argv)
@@ -266,7 +270,7 @@ def main(argv=None):
     from tether_jax.tow import TowParams, _lean
 
     p = TowParams(l1=30.0, F=2.0)
-    J = Jax(p, a.model, a.batch_layout)
+    J = Jax(p, a.model, a.batch_layout, a.single_solver)
     t = time.perf_counter()
     ref, ref_steps = J.run_single(1e-14)  # first call: compiles (rtol is traced)
     compile_s = time.perf_counter() - t - _median_time(lambda: J.run_single(1e-14), 3)[0]
@@ -282,6 +286,7 @@ def main(argv=None):
         "device": jax.devices()[0].device_kind,
         "n_devices": J.n_devices,
         "batch_layout": a.batch_layout,
+        "single_solver": a.single_solver,
         "cpu_count": os.cpu_count(),
         "reference_steps": ref_steps,
         "ops_per_evaluation": _lean.COUNTS[a.model]["accelerations"]["ops"],
