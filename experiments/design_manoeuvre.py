@@ -5,10 +5,12 @@ own frequencies) and the free few-knot profile optimised nominally and robustly 
 mass and fill inside the loss), each re-simulated; every profile's mean / worst
 objective over fresh fuel members; the trade-off of the objective against the burn time:
 the classical shapers at lower thrust levels (``--levels``, fractions of F_max: longer
-burns of the same delta-v, modes recomputed at each level) and the optimum under caps on
-the burn's end (``--caps``, multiples of the step's burn time; starts include the
-one-period ramps whose burn fills the cap). Every design ends with at most ``--restarts``
-(capped: ``--trade-restarts``) polish restarts from a lower star-grid neighbour. Writes
+burns of the same delta-v, modes recomputed at each level; left out past the burn-time cap)
+and the optimum under caps on the burn's end (``--caps``, multiples of the step's burn
+time; starts include the one-period ramps whose burn fills the cap). Every profile is
+judged on its own coast window (10 s after its burn end, ``--coast-horizon`` long). Every
+design ends with at most ``--restarts`` (capped: ``--trade-restarts``) polish restarts
+from a lower star-grid neighbour. Writes
 ``burn.json`` (the report of ``tether-jax optimise tow --manoeuvre burn --compare-shapers
 --json``), ``tradeoff.json`` and figures (profiles, responses, trade-off) to ``--out``.
 
@@ -85,23 +87,24 @@ def main(argv=None):
     for lv in [float(v) for v in args.levels.split(",") if v]:
         c = sh.classical_profiles(sc.params, sc.line, args.delta_v, lv * args.max_thrust)
         for name, prof in c["profiles"].items():
-            if float(prof.t[-1]) > float(sc.coast_start):
-                print(f"level {lv}: {name} burn {float(prof.t[-1]):.1f} s > coast start, left out")
+            if float(mn.burn_end(prof)) > float(sc.max_burn_time):
+                print(f"level {lv}: {name} burn {float(mn.burn_end(prof)):.1f} s > the burn-time "
+                      f"cap {float(sc.max_burn_time):.0f} s, left out")
                 continue
             m = mn.evaluate_profile(sc, prof)
-            trade["shapers"].append({"name": name, "level": lv, "burn_time": float(prof.t[-1]),
+            trade["shapers"].append({"name": name, "level": lv, "burn_time": m["burn_end"],
                                      **m, "thrust_profile": prof.as_dict()})
-            print(f"level {lv}: {name} burn {float(prof.t[-1]):.1f} s J {m['objective']:.4g} "
+            print(f"level {lv}: {name} burn {m['burn_end']:.1f} s J {m['objective']:.4g} "
                   f"Tmin {m['min_tension']:.3g}", flush=True)
     # trade-off 2: the nominal optimum with the burn's end capped
     tau0 = rep["shapers"][0]["burn_time"]
-    box = mn.free_box(args.knots)
+    box = mn.free_box(args.knots, float(sc.thrust_threshold / sc.F_max))
     lon = rep["modes"]["longitudinal"]
     period = 2 * math.pi / (lon["omega"] * math.sqrt(1 - lon["zeta"] ** 2))
     x_nominal = np.clip(np.array(list(rep["optimum"]["x"].values())),
                         np.asarray(box.lower) + 1e-3, np.asarray(box.upper) - 1e-3)
     for c in [float(v) for v in args.caps.split(",") if v]:
-        cap = min(c * tau0, float(sc.coast_start))
+        cap = min(c * tau0, float(sc.max_burn_time))
         t1 = time.perf_counter()
         prob = mn.BurnDesignProblem(sc, args.knots, max_burn_time=cap)
         starts = mn.start_candidates(sc, args.knots, period, max_burn_time=cap)
@@ -111,13 +114,13 @@ def main(argv=None):
         prof = prob.profile(jnp.asarray(d["x"]))
         m = mn.evaluate_profile(sc, prof)
         g = d["grid"]
-        trade["optimum"].append({"cap": cap, "burn_time": float(prof.t[-1]),
+        trade["optimum"].append({"cap": cap, "burn_time": m["burn_end"],
                                  "feasible": d["feasible"], "start": d["start"],
                                  "start_objectives": d["start_objectives"], **m,
                                  "restarts": d["restarts"], "grid_confirmed": g["confirmed"],
                                  "grid_best_neighbour": g["best_neighbour_objective"],
                                  "thrust_profile": prof.as_dict()})
-        print(f"cap {cap:.1f} s: burn {float(prof.t[-1]):.1f} s, J {m['objective']:.4g}, "
+        print(f"cap {cap:.1f} s: burn {m['burn_end']:.1f} s, J {m['objective']:.4g}, "
               f"Tmin {m['min_tension']:.3g}, feasible {d['feasible']}, start {d['start']}, "
               f"restarts {len(d['restarts'])}, confirmed {g['confirmed']} "
               f"({time.perf_counter() - t1:.0f} s)", flush=True)
@@ -140,7 +143,8 @@ def main(argv=None):
     for k, v in terms.items():
         print(f"{k:>14}: ringing {v['ringing']:.3e}  closing {v['closing']:.4e}  angles "
               f"{v['angles']:.3e}  (J {v['total']:.4e})  min tension on the hold "
-              f"{v['min_tension_on_hold']:.3g} N", flush=True)
+              f"{v['min_tension_on_hold']:.3g} N; min while thrusting at t "
+              f"{v['min_tension_at']['t']:.0f} s, F {v['min_tension_at']['F']:.3g} N", flush=True)
     (out / "terms.json").write_text(json.dumps(jsonable(terms), indent=1))
     _figures(out, sc, rows, trade, rep)
     print(f"total {time.perf_counter() - t0:.0f} s")
@@ -152,22 +156,27 @@ def decomposition(sc, e) -> dict:
     p = ThrustProfile.from_json(e["thrust_profile"])
     r = sc.run(p)
     t, D, a = np.asarray(r.ts), np.asarray(r.tug_debris_distance), np.asarray(r.angles)
-    kw = dict(coast_start=float(sc.coast_start), stretch_scale=float(sc.stretch_scale),
-              speed_scale=float(sc.speed_scale))
+    kw = sc.objective_kwargs() | {"burn_end": float(mn.burn_end(p))}
     z = np.zeros_like(t)
     ring = float(mn.burn_objective(t, D, z, z, z, z, **kw))
-    v = float(mn.closing_speed(t, D, coast_start=float(sc.coast_start)))
+    v = float(mn.closing_speed(t, D, burn_end=kw["burn_end"], coast_gap=kw["coast_gap"],
+                               coast_horizon=kw["coast_horizon"]))
     closing = 0.5 * (v / float(sc.speed_scale)) ** 2
     total = float(mn.burn_objective(t, D, a[:, 0], a[:, 1], a[:, 2], a[:, 3], **kw))
     # the hold: from the end of a first ramp up (the second knot when F rises there, else
     # t = 0) to the start of the final ramp down (the last knot with F > 0), at any thrust
-    # level (min_tension counts F >= 2 T_min only)
+    # level (min_tension counts F >= F_thr only)
     tk, Fk = np.asarray(p.t), np.asarray(p.F)
     hold = ((t >= (tk[1] if Fk[0] < Fk[1] else tk[0]))
             & (t <= tk[np.flatnonzero(Fk > 0)[-1]]))
     F = np.asarray(p(r.ts))[hold]
+    # where the reported min tension sits: the thrusting save (F >= F_thr) of least tension
+    Ft, T = np.asarray(p(r.ts)), np.asarray(r.tension)
+    on = np.flatnonzero(Ft >= float(sc.thrust_threshold))
+    i = on[np.argmin(T[on])]
     return {"ringing": ring - closing, "closing": closing, "angles": total - ring,
             "total": total, "closing_speed": v,
+            "min_tension_at": {"t": float(t[i]), "F": float(Ft[i]), "tension": float(T[i])},
             "min_tension_on_hold": float(np.min(np.asarray(r.tension)[hold])),
             "thrust_on_hold": [float(np.min(F)), float(np.max(F))]}
 
@@ -178,18 +187,19 @@ def _figures(out, sc, rows, trade, rep):
         p = ThrustProfile.from_json(e["thrust_profile"])
         res = sc.run(p)
         t = np.asarray(res.ts)
-        axes[0].plot(t, np.asarray(p(res.ts)), label=e["name"])
+        (ln,) = axes[0].plot(t, np.asarray(p(res.ts)), label=e["name"])
+        for ax in axes:  # the profile's own coast window start
+            ax.axvline(e["coast_window"][0], color=ln.get_color(), lw=0.5, ls="--")
         axes[1].plot(t, np.asarray(res.tension))
         axes[2].plot(t, np.asarray(res.tug_debris_distance))
     axes[0].set_ylabel("thrust F [N]")
     axes[1].set_ylabel("tension [N]")
     axes[2].set_ylabel("tug-debris distance [m]")
     axes[2].set_xlabel("t [s]")
-    for ax in axes:
-        ax.axvline(float(sc.coast_start), color="k", lw=0.5, ls="--")
     axes[1].axhline(float(sc.min_tension), color="r", lw=0.5, ls=":")
     axes[0].legend(fontsize=7, ncol=4)
-    fig.suptitle("burn: profiles and responses (dashed: coast window start; dotted: T_min)")
+    fig.suptitle("burn: profiles and responses (dashed: each profile's coast window start; "
+                 "dotted: T_min)")
     fig.tight_layout()
     fig.savefig(out / "profiles_responses.png", dpi=110)
     for ax in axes:

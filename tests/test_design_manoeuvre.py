@@ -60,18 +60,51 @@ def test_free_profile_delivers_delta_v():
 def test_burn_objective_ignores_trend_sees_ringing_and_closing():
     t = np.linspace(0.0, 100.0, 101)
     z = np.zeros_like(t)
-    kw = dict(coast_start=40.0, stretch_scale=0.01, speed_scale=0.5)
-    flat = 100.0 + 1e-4 * (t - 40.0) ** 2  # at rest at coast_start, then a slow drift
+    win = dict(burn_end=30.0, coast_gap=10.0, coast_horizon=50.0)  # W = [40, 90] s
+    kw = dict(win, stretch_scale=0.01, speed_scale=0.5)
+    flat = 100.0 + 1e-4 * (t - 40.0) ** 2  # at rest at the window's start, then a slow drift
     assert float(mn.burn_objective(t, flat, z, z, z, z, **kw)) < 1e-12
     ring = flat + 0.01 * np.sin(0.7 * t)
     assert float(mn.burn_objective(t, ring, z, z, z, z, **kw)) == pytest.approx(0.5, rel=0.05)
     closing = 100.0 - 0.02 * t + 1e-4 * t**2  # dD/dt = -0.02 + 2e-4 t: -0.012 m/s at 40 s
-    v = float(mn.closing_speed(t, closing, coast_start=40.0))
+    v = float(mn.closing_speed(t, closing, **win))
     assert v == pytest.approx(0.012, rel=1e-9)
     J = float(mn.burn_objective(t, closing, z, z, z, z, **kw))
     assert J == pytest.approx(0.5 * (0.012 / 0.5) ** 2, rel=1e-9)
     opening = 100.0 + 0.012 * t
     assert float(mn.burn_objective(t, opening, z, z, z, z, **kw)) == pytest.approx(J, rel=1e-9)
+    # the window follows the burn end: the same closing 20 s later is measured 20 s later
+    late = dict(kw, burn_end=50.0)
+    assert float(mn.closing_speed(t, closing, **dict(win, burn_end=50.0))) == pytest.approx(
+        0.02 - 2e-4 * 60.0, rel=1e-9)
+    # outside the window nothing counts; the weights are the trapezoid rule on saves and
+    # continuous in the burn end
+    spoilt = ring + np.where((t < 40.0) | (t > 90.0), 5.0 * np.sin(3.0 * t), 0.0)
+    assert float(mn.burn_objective(t, spoilt, z, z, z, z, **kw)) == pytest.approx(
+        float(mn.burn_objective(t, ring, z, z, z, z, **kw)), rel=1e-12)
+    w = np.asarray(mn.window_weights(t, 30.0, coast_gap=10.0, coast_horizon=50.0))
+    assert w[40] == w[90] == 0.5 and np.all(w[41:90] == 1.0) and w.sum() == 50.0
+    J = [float(mn.burn_objective(t, ring, z, z, z, z, **dict(late, burn_end=b)))
+         for b in (29.999, 30.0, 30.001)]
+    assert abs(J[2] - J[0]) < 1e-3 * J[1]
+
+
+def test_burn_end_and_threshold():
+    p = ThrustProfile([0.0, 5.0, 9.0, 12.0, 20.0], [2.0, 0.0, 3.0, 0.0, 0.0])
+    assert float(mn.burn_end(p)) == 12.0 and float(mn.burn_end(mn.pad_profile(p))) == 12.0
+    sc = mn.BurnScenario(min_tension=0.5, max_burn_time=50.0, coast_gap=10.0,
+                         coast_horizon=40.0)
+    M, m1 = float(sc.params.total_mass), float(sc.params.m1)
+    assert float(sc.thrust_threshold) == pytest.approx(0.5 * M / (M - m1), rel=1e-12)
+    assert float(sc.thrust_threshold) == pytest.approx(0.5286, abs=1e-4)  # Table 1 bodies
+    assert float(sc.t_end) == 101.0 and sc.n_out == 102  # the latest window and one save
+    box = mn.free_box(3, float(sc.thrust_threshold / sc.F_max))
+    assert float(np.asarray(box.lower)[0]) * float(sc.F_max) == pytest.approx(
+        float(sc.thrust_threshold))
+    with pytest.raises(ValueError, match="min_tension"):
+        mn.BurnScenario(F_max=1.0, min_tension=0.99)
+    with pytest.raises(ValueError, match="max_burn_time"):
+        mn.BurnDesignProblem(sc, 3, max_burn_time=60.0)
 
 
 def test_speed_scale_is_the_tug_spring_frequency():
@@ -84,7 +117,7 @@ def test_speed_scale_is_the_tug_spring_frequency():
 
 def test_start_candidates_inside_box_and_exact_delta_v():
     sc = mn.BurnScenario(delta_v=0.05, F_max=10.0)
-    box = mn.free_box(3)
+    box = mn.free_box(3, float(sc.thrust_threshold / sc.F_max))
     lo, hi = np.asarray(box.lower), np.asarray(box.upper)
     c = mn.start_candidates(sc, 3, period=8.64, max_burn_time=100.0)
     assert set(c) == {"trapezoid", "period_ramps", "slow_ramp_down", "full_thrust",
@@ -159,19 +192,26 @@ def test_refine_restarts_from_candidates_and_grid_neighbours():
 
 
 def test_tension_constraint_covers_the_reported_min_tension():
-    """The constraint's soft minimum weighs every thrusting save (F >= 2 T_min) fully, so
-    it never exceeds the reported min_tension; saves well below the threshold drop out."""
+    """The constraint's soft minimum weighs every thrusting save (F >= F_thr = 0.529 N)
+    fully, so it never exceeds the reported min_tension; saves well below drop out."""
     sc = mn.BurnScenario(F_max=10.0, min_tension=0.5)
     prof = ThrustProfile([0.0, 10.0, 20.0], [10.0, 10.0, 0.0])
     ts = jnp.linspace(0.0, 40.0, 41)
     T = 0.9 * np.asarray(prof(ts)) + np.random.default_rng(0).uniform(0.0, 1.0, 41)
+    T[19] = 0.05  # F(19.5 s) = 0.5 N < F_thr: not thrusting
     T[18] = 0.05  # F(18 s) = 2 N: thrusting, counted
-    tt = eqx.filter_jit(lambda T: sc.thrusting_tension(prof, ts, T))
-    hard, soft = tt(jnp.asarray(T))
+    tt = eqx.filter_jit(lambda ts, T: sc.thrusting_tension(prof, ts, T))
+    ts = ts.at[19].set(19.5)
+    hard, soft = tt(ts, jnp.asarray(T))
     assert float(hard) == pytest.approx(0.05)
     assert float(hard) - 0.01 * math.log(41) < float(soft) <= float(hard) + 1e-12
-    T[18], T[20] = 5.0, 0.0  # F(20 s) = 0: not thrusting
-    _, soft = tt(jnp.asarray(T))
+    T[18] = 5.0
+    assert float(tt(ts, jnp.asarray(T))[0]) > 0.5  # the 0.5 N save is not counted
+    ts = ts.at[19].set(19.4)  # F = 0.6 N >= F_thr: thrusting, counted
+    assert float(tt(ts, jnp.asarray(T))[0]) == pytest.approx(0.05)
+    ts = ts.at[19].set(19.0)
+    T[18], T[19], T[20] = 5.0, 5.0, 0.0  # F(20 s) = 0: not thrusting
+    _, soft = tt(ts, jnp.asarray(T))
     assert float(soft) > 0.5
 
 
@@ -195,7 +235,9 @@ def test_report_structure_and_gradient(report):
         p = ThrustProfile.from_json(e["thrust_profile"])
         assert math.isclose(float(p.impulse(1e5)), float(sc.impulse), rel_tol=1e-9)
         assert float(jnp.max(p.F)) <= float(sc.F_max) * (1 + 1e-12)
-        assert float(p.t[-1]) <= float(sc.coast_start)
+        assert e["burn_time"] == pytest.approx(float(mn.burn_end(p)))
+        assert e["burn_time"] <= float(sc.max_burn_time)
+        assert e["coast_window"][1] <= float(sc.t_end)
     assert rep["gradient_check"]["max_rel_error"] < 1e-3, rep["gradient_check"]
     step = rep["shapers"][0]
     assert step["objective"] > 10 * min(e["objective"] for e in rep["shapers"][1:])
@@ -219,16 +261,20 @@ def _check_series(sc, entry, out):
     """The entry's numbers from a `tow simulate --json` series, by their definitions."""
     p = ThrustProfile.from_json(entry["thrust_profile"])
     t = np.asarray(out["t"])
-    on = np.asarray(p(t)) >= 2.0 * float(sc.min_tension)
-    # no thrusting save (a burn below 2 T_min throughout): min_tension is inf (JSON null)
-    tmin = float(np.min(np.asarray(out["tension"])[on])) if on.any() else math.inf
-    if entry["min_tension"] is None:
-        entry = entry | {"min_tension": math.inf}
+    M, m1 = float(sc.params.total_mass), float(sc.params.m1)
+    on = np.asarray(p(t)) >= float(sc.min_tension) * M / (M - m1)  # F_thr
+    tmin = float(np.min(np.asarray(out["tension"])[on]))
+    # the burn end from the profile's knots: the knot after the last one with F > 0
+    tk, Fk = np.asarray(entry["thrust_profile"]["t"]), np.asarray(entry["thrust_profile"]["F"])
+    t_b = float(tk[np.flatnonzero(Fk > 0)[-1] + 1])
     J = float(mn.burn_objective(t, np.asarray(out["tug_debris_distance"]),
                                 *(np.asarray(out[k]) for k in ("theta", "alpha", "phi", "beta")),
-                                coast_start=float(sc.coast_start),
+                                burn_end=t_b, coast_gap=float(sc.coast_gap),
+                                coast_horizon=float(sc.coast_horizon),
                                 stretch_scale=float(sc.stretch_scale),
                                 speed_scale=float(sc.speed_scale)))
+    assert t_b == pytest.approx(entry["burn_time"], rel=1e-12)
+    assert t[-1] >= t_b + float(sc.coast_gap + sc.coast_horizon)
     assert tmin == pytest.approx(entry["min_tension"], rel=1e-2, abs=1e-6)
     assert out["min_tug_debris_distance"] == pytest.approx(entry["min_tug_debris_distance"],
                                                            rel=1e-2)

@@ -24,14 +24,15 @@ def add_args(p) -> None:
                    default=None, metavar="M_S", help="--manoeuvre burn: velocity change [m/s]")
     p.add_argument("--compare-shapers", action="store_true",
                    help="--manoeuvre burn: report the classical shapers too (always computed: "
-                        "they fix the coast window)")
+                        "the longest fixes the burn-time cap)")
     p.add_argument("--max-thrust", type=finite_float("--max-thrust", 0.0, lo_open=True),
                    default=None, metavar="N", help="--manoeuvre burn: F_max [N] (default 10)")
     p.add_argument("--knots", type=int, default=None,
                    help="--manoeuvre burn: thrust knots of the free profile (default 4)")
     p.add_argument("--coast-horizon", type=finite_float("--coast-horizon", 0.0, lo_open=True),
                    default=None, metavar="S",
-                   help="--manoeuvre burn: length of the coast window [s] (default 100)")
+                   help="--manoeuvre burn: length of the coast window, which starts 10 s after "
+                        "each profile's burn end [s] (default 100)")
     p.add_argument("--alpha0", type=finite_float("--alpha0", -1.0, 1.0, lo_open=True),
                    default=None, metavar="RAD",
                    help="--manoeuvre burn: in-plane attitude of the straight tow (default 0.05)")
@@ -80,11 +81,12 @@ def run(args) -> int:
           "min_distance": 50.0 if args.min_distance is None else args.min_distance,
           "alpha0": 0.05 if args.alpha0 is None else args.alpha0,
           "beta0": 0.0 if args.beta0 is None else args.beta0}
-    if 2 * kw["min_tension"] >= F_max:
-        raise CliError(f"--min-tension must be < --max-thrust / 2 = {F_max / 2:g} N")
-    scenario, classical = mn.burn_setup(
-        args.delta_v, F_max=F_max,
-        coast_horizon=100.0 if args.coast_horizon is None else args.coast_horizon, **kw)
+    try:
+        scenario, classical = mn.burn_setup(
+            args.delta_v, F_max=F_max,
+            coast_horizon=100.0 if args.coast_horizon is None else args.coast_horizon, **kw)
+    except ValueError as e:  # e.g. a thrusting threshold T_min M / (M - m1) above F_max
+        raise CliError(f"--manoeuvre burn: {e}") from None
     check_size("--delta-v (coast window length)", scenario.n_out, 3, lambda k: 2048 * k)
     callback, close = progress_callback(args, steps, "optimise burn")
     rep = mn.burn_report(scenario, classical, knots=knots, steps=steps,

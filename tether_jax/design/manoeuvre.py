@@ -11,13 +11,21 @@ coasts (``F = 0``) to ``t_end``. Everything below is a function of the series th
 ``theta``, ``alpha``, ``phi``, ``beta``, ``tension``, ``tug_debris_distance``,
 ``min_tug_debris_distance``) and of the profile ``F(t)``:
 
-- **objective** (:func:`burn_objective`): on the coast window ``W`` = the save times
-  ``t >= coast_start``, ``J = var_W(D) / s^2 + v_c^2 / (2 v_s^2) + (var_W(theta) +
-  var_W(alpha) + var_W(phi) + var_W(beta)) / a^2`` with ``var_W(x)`` the mean square
-  residual of the least-squares quadratic in time fitted to ``x`` on ``W`` (the ringing
-  left after the slow coast drift), ``D`` the tug-debris distance [m], ``v_c`` the
+- **burn end** ``t_b`` (:func:`burn_end`): the last time ``F > 0`` (the knot where the
+  profile's final ramp reaches 0);
+- **coast window** ``W = [t_b + g, t_b + g + H]``, the same gap ``g`` (default 10 s) and
+  length ``H`` (default 100 s) after *every* profile's own burn end, so that every profile
+  is judged on the same stretch of its coast; the run horizon ``t_end`` is common to all
+  profiles and covers the latest allowed window (``max_burn_time + g + H`` and one save);
+- **objective** (:func:`burn_objective`): ``J = var_W(D) / s^2 + v_c^2 / (2 v_s^2) +
+  (var_W(theta) + var_W(alpha) + var_W(phi) + var_W(beta)) / a^2`` with ``var_W(x)`` the
+  weighted mean square residual of the weighted least-squares quadratic in time fitted to
+  ``x`` on ``W`` (the ringing left after the slow coast drift), the save ``t_i`` weighted
+  by ``w_i = clip((t_i - t_0)/dt + 1/2, 0, 1) clip((t_1 - t_i)/dt + 1/2, 0, 1)``
+  (``t_0, t_1`` the window's ends, ``dt`` the save step: the trapezoid rule when the ends
+  fall on saves, continuous in ``t_b``), ``D`` the tug-debris distance [m], ``v_c`` the
   **closing speed** (:func:`closing_speed`): minus the slope ``dD/dt`` [m/s] of that
-  fitted quadratic of ``D`` at ``coast_start`` (the tug approaching the debris on a slack
+  fitted quadratic of ``D`` at ``t_0`` (the tug approaching the debris on a slack
   tether: the drift the detrend would otherwise hide), ``s = F_max l1 / EA`` (the static
   stretch of full thrust), ``v_s = s omega_t`` with ``omega_t = sqrt(EA M / (l1 m1 (M -
   m1)))`` (the tug against the rest on the tether spring) and ``a = 0.01`` rad. The
@@ -26,16 +34,22 @@ coasts (``F = 0``) to ``t_end``. Everything below is a function of the series th
   2`` (``mu = m1 (M - m1) / M``), both over ``k s^2``. ``J = 0`` is a tow that coasts
   rigidly with the tether just taut; a ringing tether, a closing (or opening) tug or a
   residual swing raise it;
-- **min_tension**: the smallest tension at the save times where the tug is thrusting,
-  ``F(t) >= 2 T_min`` (so a profile's own ramp to zero, where the tension must follow the
-  thrust down, is not counted; the steady tension of a thrust ``F`` is ``F (M - m1) /
-  M``); constraint ``>= T_min``;
+- **min_tension**: the smallest tension at the save times where the tug is *thrusting*,
+  ``F(t) >= F_thr = T_min M / (M - m1)`` (:attr:`BurnScenario.thrust_threshold`: the
+  least thrust whose steady tension ``F (M - m1) / M`` reaches ``T_min``, 0.5286 N for the
+  Table 1 bodies, 3700 kg with a 200 kg tug, and ``T_min = 0.5`` N); constraint ``>=
+  T_min``. A save on a profile's ramp counts whenever ``F(t_i) >= F_thr`` there (no
+  exception for sharp ramps: a ramp
+  down leaves the tether stretched above the static tension, a step down that slackens
+  the tether while the tug still thrusts is reported as it is);
 - **min_tug_debris_distance**: the simulator's located minimum over the whole run;
-  constraint: the distance on the coast window ``>= min_distance``;
-- the burn ends (``F = 0`` from its last knot) by ``coast_start``.
+  constraint: the distance from ``t_b`` to the window's end ``>= min_distance``;
+- the burn ends by ``max_burn_time``.
 
 The gradient design (:class:`BurnDesignProblem`) optimises a free profile of ``knots``
-thrust values at free knot times (``F_k = F_max s_k``, ``s_k`` in ``[0, 1]``; segment
+thrust values at free knot times (``F_k = F_max s_k``, ``s_k`` in ``[F_thr / F_max, 1]``:
+every knot thrusting, so the optimiser cannot escape the tension constraint below the
+threshold; segment
 durations ``tau u_k / sum u``, ``u_k`` in ``[0.2, 5]``; the last knot at ``F = 0``) whose
 duration ``tau`` is fixed by the impulse, so the velocity change holds exactly; nominal or
 robust (objective averaged over a Monte-Carlo of fuel mass ``m3`` and fill -- the fuel
@@ -72,25 +86,47 @@ simulate`` runs it (a ringing slack tether switches twice a period)."""
 
 OBJECTIVE_DEFINITION = (
     "J = var_W(D)/s^2 + v_c^2/(2 v_s^2) + (var_W(theta) + var_W(alpha) + var_W(phi) + "
-    "var_W(beta))/a^2 over the coast window W = the save times t >= coast_start (1 - 1e-12) "
-    "of `tow simulate --json` (fit of c0 + c1 u + c2 u^2, u = (t - coast_start)/(t_end - "
-    "coast_start), to x on W by least squares; var_W(x) = mean over W of its squared "
-    "residual: the oscillation left after the slow drift; D = tug_debris_distance [m]; "
-    "v_c = -c1(D)/(t_end - coast_start) [m/s], the closing speed at coast_start; "
-    "s = F_max l1 / EA [m], the static stretch of full thrust; v_s = s omega_t [m/s], "
-    "omega_t = sqrt(EA M/(l1 m1 (M - m1))), M = m1 + m2 + m3; a = 0.01 rad). "
-    "min_tension = min of `tension` at the save times with F(t) >= 2 T_min (thrusting); "
-    "min_tug_debris_distance = the run's located `min_tug_debris_distance`."
+    "var_W(beta))/a^2 from the `tow simulate --json` series and the profile: t_b = the "
+    "profile's burn end (the last time F > 0: the knot where its final ramp reaches 0); the "
+    "coast window W = [t0, t1], t0 = t_b + g, t1 = t0 + H (g = coast_gap, H = coast_horizon, "
+    "the same for every profile); save t_i weighted by w_i = clip((t_i - t0)/dt + 1/2, 0, 1) "
+    "* clip((t1 - t_i)/dt + 1/2, 0, 1), dt the save step; fit of c0 + c1 u + c2 u^2, "
+    "u = (t - t0)/H, to x on W by weighted least squares; var_W(x) = sum w r^2 / sum w of "
+    "its residual r: the oscillation left after the slow drift; D = tug_debris_distance "
+    "[m]; v_c = -c1(D)/H [m/s], the closing speed at t0; s = F_max l1 / EA [m], the static "
+    "stretch of full thrust; v_s = s omega_t [m/s], omega_t = sqrt(EA M/(l1 m1 (M - m1))), "
+    "M = m1 + m2 + m3; a = 0.01 rad. min_tension = min of `tension` at the save times with "
+    "F(t) >= F_thr = T_min M/(M - m1) (thrusting: the least thrust whose steady tension is "
+    "T_min); min_tug_debris_distance = the run's located `min_tug_debris_distance`."
 )
 
 
-def _window_fit(t, coast_start):
-    """The weighted least-squares quadratic of the coast window: ``fit(x) -> (c, r)``
-    (coefficients in ``u = (t - coast_start) / (t_end - coast_start)``, residuals), the
-    window weights and their count."""
+def burn_end(profile: ThrustProfile) -> Float[Array, ""]:
+    """``t_b`` [s]: the last time ``F > 0`` of a profile that ends at zero thrust (the knot
+    after its last knot with ``F > 0``; padding zeros after it change nothing);
+    differentiable in the knot times. A profile that never thrusts ends at its first knot."""
+    F, t = jnp.asarray(profile.F), jnp.asarray(profile.t)
+    n = F.shape[0]
+    last = jnp.max(jnp.where(F > 0, jnp.arange(n), -1))
+    return t[jnp.clip(last + 1, 0, n - 1)]
+
+
+def window_weights(t, burn_end, *, coast_gap, coast_horizon):
+    """The save weights ``w_i`` of the coast window ``[t_b + g, t_b + g + H]`` (module
+    docstring), ``t`` a uniform save grid [s]."""
     t = jnp.asarray(t, float)
-    w = (t >= coast_start * (1.0 - 1e-12)).astype(float)
-    u = (t - coast_start) / (t[-1] - coast_start)
+    dt = t[1] - t[0]
+    t0 = burn_end + coast_gap
+    t1 = t0 + coast_horizon
+    return (jnp.clip((t - t0) / dt + 0.5, 0.0, 1.0) * jnp.clip((t1 - t) / dt + 0.5, 0.0, 1.0))
+
+
+def _window_fit(t, burn_end, coast_gap, coast_horizon):
+    """The weighted least-squares quadratic of the coast window: ``fit(x) -> (c, r)``
+    (coefficients in ``u = (t - t0) / H``, residuals), the window weights and their sum."""
+    t = jnp.asarray(t, float)
+    w = window_weights(t, burn_end, coast_gap=coast_gap, coast_horizon=coast_horizon)
+    u = (t - burn_end - coast_gap) / coast_horizon
     V = jnp.stack([jnp.ones_like(u), u, u * u], axis=-1)
     VtWV = V.T @ (w[:, None] * V)
 
@@ -103,27 +139,30 @@ def _window_fit(t, coast_start):
 
 
 @jax.jit
-def closing_speed(t, distance, *, coast_start):
-    """``v_c`` [m/s]: minus the slope at ``coast_start`` of the least-squares quadratic
-    of the tug-debris distance on the coast window (> 0: the tug closing on the debris)."""
-    fit, _, _ = _window_fit(t, coast_start)
+def closing_speed(t, distance, *, burn_end, coast_gap, coast_horizon):
+    """``v_c`` [m/s]: minus the slope at the window's start ``t_b + g`` of the weighted
+    least-squares quadratic of the tug-debris distance on the coast window (> 0: the tug
+    closing on the debris)."""
+    fit, _, _ = _window_fit(t, burn_end, coast_gap, coast_horizon)
     c, _ = fit(distance)
-    return -c[1] / (jnp.asarray(t, float)[-1] - coast_start)
+    return -c[1] / coast_horizon
 
 
 @jax.jit
-def burn_objective(t, distance, theta, alpha, phi, beta, *, coast_start, stretch_scale,
-                   speed_scale, angle_scale=ANGLE_SCALE):
-    """The objective ``J`` of the module docstring from save-grid series (NumPy or JAX):
-    ``stretch_scale`` ``s`` [m], ``speed_scale`` ``v_s`` [m/s], ``angle_scale`` ``a``
-    [rad] (:attr:`BurnScenario.stretch_scale`, :attr:`BurnScenario.speed_scale`)."""
-    fit, w, n = _window_fit(t, coast_start)
+def burn_objective(t, distance, theta, alpha, phi, beta, *, burn_end, coast_gap,
+                   coast_horizon, stretch_scale, speed_scale, angle_scale=ANGLE_SCALE):
+    """The objective ``J`` of the module docstring from save-grid series (NumPy or JAX)
+    and the profile's ``burn_end`` [s] (:func:`burn_end`): ``coast_gap`` ``g`` and
+    ``coast_horizon`` ``H`` [s], ``stretch_scale`` ``s`` [m], ``speed_scale`` ``v_s``
+    [m/s], ``angle_scale`` ``a`` [rad] (:class:`BurnScenario`'s fields and properties)."""
+    fit, w, n = _window_fit(t, burn_end, coast_gap, coast_horizon)
 
-    def var(x):  # mean square residual of the weighted least-squares quadratic trend
+    def var(x):  # weighted mean square residual of the weighted least-squares quadratic
         _, r = fit(x)
         return jnp.sum(w * r * r) / n
 
-    v_c = closing_speed(t, distance, coast_start=coast_start)
+    v_c = closing_speed(t, distance, burn_end=burn_end, coast_gap=coast_gap,
+                        coast_horizon=coast_horizon)
     return (var(distance) / stretch_scale**2 + 0.5 * (v_c / speed_scale) ** 2
             + (var(theta) + var(alpha) + var(phi) + var(beta)) / angle_scale**2)
 
@@ -146,10 +185,13 @@ class BurnScenario(eqx.Module):
         params: nominal tow parameters (``F`` unused: the profile gives the thrust).
         line: the elastic tether (:class:`TetherLine`).
         alpha0, beta0: the straight tow's initial attitude [rad] (in-plane / out of plane).
-        delta_v: velocity change [m/s] (> 0). F_max: thrust bound [N] (> 0).
+        delta_v: velocity change [m/s] (> 0). F_max: thrust bound [N] (> ``F_thr``).
         min_tension: ``T_min`` [N]. min_distance: coast tug-debris distance floor [m].
-        coast_start: start of the objective window and latest end of the burn [s].
-        t_end: end of the run [s]. n_out: save times (static). rtol, atol: static.
+        max_burn_time: latest end of a burn [s]. coast_gap: ``g``, from a profile's burn
+        end to its coast window [s] (>= 0). coast_horizon: ``H``, the window's length [s].
+        save_step: the save spacing [s]; ``t_end`` (the common run horizon) is the first
+        save at or after ``max_burn_time + g + H``, plus one save. n_out: save times
+        (static, derived). rtol, atol: static.
     """
 
     params: TowParams
@@ -160,7 +202,9 @@ class BurnScenario(eqx.Module):
     F_max: Float[Array, ""]
     min_tension: Float[Array, ""]
     min_distance: Float[Array, ""]
-    coast_start: Float[Array, ""]
+    max_burn_time: Float[Array, ""]
+    coast_gap: Float[Array, ""]
+    coast_horizon: Float[Array, ""]
     t_end: Float[Array, ""]
     n_out: int = eqx.field(static=True)
     rtol: float = eqx.field(static=True)
@@ -169,16 +213,19 @@ class BurnScenario(eqx.Module):
     def __init__(self, params: TowParams | None = None, line: TetherLine | None = None, *,
                  alpha0: float = 0.05, beta0: float = 0.0, delta_v: float = 0.05,
                  F_max: float = 10.0, min_tension: float = 0.5, min_distance: float = 50.0,
-                 coast_start: float = 300.0, t_end: float = 400.0, n_out: int = 401,
+                 max_burn_time: float = 300.0, coast_gap: float = 10.0,
+                 coast_horizon: float = 100.0, save_step: float = 1.0,
                  rtol: float = 1e-9, atol: float = 1e-10):
         for name, v in (("delta_v", delta_v), ("F_max", F_max), ("min_tension", min_tension),
-                        ("min_distance", min_distance), ("coast_start", coast_start)):
+                        ("min_distance", min_distance), ("max_burn_time", max_burn_time),
+                        ("coast_horizon", coast_horizon), ("save_step", save_step)):
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"`{name}` must be finite and > 0, got {v!r}.")
-        if not (math.isfinite(t_end) and t_end > coast_start):
-            raise ValueError(f"`t_end` must be > coast_start = {coast_start}, got {t_end!r}.")
-        if not isinstance(n_out, int) or n_out < 3:
-            raise ValueError(f"`n_out` must be an int >= 3, got {n_out!r}.")
+        if not (math.isfinite(coast_gap) and coast_gap >= 0):
+            raise ValueError(f"`coast_gap` must be finite and >= 0 [s], got {coast_gap!r}.")
+        if coast_horizon < 3 * save_step:
+            raise ValueError(f"`coast_horizon` must be >= 3 save steps = {3 * save_step} s, "
+                             f"got {coast_horizon!r}.")
         for name, v in (("alpha0", alpha0), ("beta0", beta0)):
             if not (math.isfinite(v) and abs(v) < 1.0):
                 raise ValueError(f"`{name}` must be finite and in (-1, 1) [rad], got {v!r}.")
@@ -188,13 +235,28 @@ class BurnScenario(eqx.Module):
         self.alpha0, self.beta0 = f(alpha0), f(beta0)
         self.delta_v, self.F_max = f(delta_v), f(F_max)
         self.min_tension, self.min_distance = f(min_tension), f(min_distance)
-        self.coast_start, self.t_end = f(coast_start), f(t_end)
-        self.n_out, self.rtol, self.atol = n_out, rtol, atol
+        thr = float(self.thrust_threshold)
+        if not thr < F_max:
+            raise ValueError(f"`min_tension` must keep the thrusting threshold T_min M/(M - m1)"
+                             f" = {thr:.4g} N below F_max = {F_max:g} N, got {min_tension!r}.")
+        self.max_burn_time, self.coast_gap = f(max_burn_time), f(coast_gap)
+        self.coast_horizon = f(coast_horizon)
+        steps = math.ceil((max_burn_time + coast_gap + coast_horizon) / save_step - 1e-9) + 1
+        self.t_end, self.n_out = f(steps * save_step), steps + 1
+        self.rtol, self.atol = rtol, atol
 
     @property
     def impulse(self):
         """``M delta_v`` [N s] at the nominal mass."""
         return self.params.total_mass * self.delta_v
+
+    @property
+    def thrust_threshold(self):
+        """``F_thr = T_min M / (M - m1)`` [N]: the least thrust whose steady tension ``F (M
+        - m1) / M`` reaches ``T_min`` (nominal masses); a save is *thrusting* at ``F >=
+        F_thr``."""
+        p = self.params
+        return self.min_tension * p.total_mass / (p.total_mass - p.m1)
 
     @property
     def stretch_scale(self):
@@ -208,6 +270,13 @@ class BurnScenario(eqx.Module):
         p = self.params
         M = p.total_mass
         return self.stretch_scale * jnp.sqrt(self.line.EA * M / (p.l1 * p.m1 * (M - p.m1)))
+
+    def objective_kwargs(self) -> dict:
+        """The scenario's keyword arguments of :func:`burn_objective` (all but
+        ``burn_end``), floats."""
+        return {"coast_gap": float(self.coast_gap), "coast_horizon": float(self.coast_horizon),
+                "stretch_scale": float(self.stretch_scale),
+                "speed_scale": float(self.speed_scale)}
 
     def angles0(self):
         return jnp.stack([0.0 * self.alpha0, self.alpha0, 0.0 * self.alpha0, self.beta0,
@@ -227,33 +296,37 @@ class BurnScenario(eqx.Module):
                                 max_segments=MAX_SEGMENTS)
 
     def thrusting(self, profile: ThrustProfile, ts):
-        """Save times at which the tug thrusts (``F >= 2 T_min``)."""
-        return profile(ts) >= 2.0 * self.min_tension
+        """Save times at which the tug thrusts (``F >= F_thr``, :attr:`thrust_threshold`)."""
+        return profile(ts) >= self.thrust_threshold
 
     def thrusting_tension(self, profile: ThrustProfile, ts, tension):
         """``(min_tension, soft)``: the smallest ``tension`` [N] at the saves ``ts`` where
         the tug thrusts, and the constraint's soft minimum over every save, each weighted
-        in by a C1 smooth step of ``F(t)`` from 0 at ``1.8 T_min`` to 1 at ``2 T_min``
+        in by a C1 smooth step of ``F(t)`` from 0 at ``0.9 F_thr`` to 1 at ``F_thr``
         (continuous in the knots, unlike the mask; never above ``min_tension``)."""
+        thr = self.thrust_threshold
         T_on = jnp.where(self.thrusting(profile, ts), tension, jnp.inf)
-        u = jnp.clip((profile(ts) - 1.8 * self.min_tension) / (0.2 * self.min_tension), 0.0, 1.0)
+        u = jnp.clip((profile(ts) - 0.9 * thr) / (0.1 * thr), 0.0, 1.0)
         T_soft = tension + (1.0 - u * u * (3.0 - 2.0 * u)) * self.F_max
         return jnp.min(T_on), soft_min(T_soft, 0.02 * self.min_tension)
 
     def metrics(self, profile: ThrustProfile, res) -> dict:
-        """Objective, min tension while thrusting, closing speed, located min distance,
-        the coast window's soft minimum of the distance, of one run."""
+        """Objective, min tension while thrusting, closing speed, burn end, located min
+        distance, the coast's (burn end to window end) soft minimum of the distance, of
+        one run."""
         ts = res.ts
         a = res.angles
+        tb = burn_end(profile)
+        kw = dict(burn_end=tb, coast_gap=self.coast_gap, coast_horizon=self.coast_horizon)
         J = burn_objective(ts, res.tug_debris_distance, a[:, 0], a[:, 1], a[:, 2], a[:, 3],
-                           coast_start=self.coast_start, stretch_scale=self.stretch_scale,
-                           speed_scale=self.speed_scale)
+                           stretch_scale=self.stretch_scale, speed_scale=self.speed_scale,
+                           **kw)
         T_min, T_soft = self.thrusting_tension(profile, ts, res.tension)
-        coast = ts >= self.coast_start * (1.0 - 1e-12)
+        coast = (ts >= tb) & (ts <= tb + self.coast_gap + self.coast_horizon)
         D_coast = jnp.where(coast, res.tug_debris_distance, jnp.inf)
         return {"objective": J, "min_tension": T_min,
-                "closing_speed": closing_speed(ts, res.tug_debris_distance,
-                                               coast_start=self.coast_start),
+                "closing_speed": closing_speed(ts, res.tug_debris_distance, **kw),
+                "burn_end": tb,
                 "min_tug_debris_distance": res.min_distance,
                 "soft_min_tension": T_soft,
                 "soft_min_coast_distance": soft_min(D_coast, 0.01 * self.min_distance),
@@ -261,7 +334,7 @@ class BurnScenario(eqx.Module):
 
     def simulate_args(self) -> list[str]:
         """The ``tether-jax tow simulate`` arguments that reproduce a run given its
-        ``--thrust-profile FILE`` (nominal fuel)."""
+        ``--thrust-profile FILE`` (nominal fuel; one horizon for every profile)."""
         p, ln = self.params, self.line
         args = ["--model", "spatial", "--tether", "elastic"]
         for k in ("m1", "m2", "m3", "x1", "x3", "l1", "l3", "Jx", "Jy", "Jz"):
@@ -344,10 +417,14 @@ def free_profile(scenario: BurnScenario, x: Float[Array, " vars"], knots: int) -
     return ThrustProfile(t, F)
 
 
-def free_box(knots: int) -> Box:
-    """Bounds: ``s_k`` in ``[0, 1]``, ``u_k`` in ``[0.2, 5]`` (log)."""
+def free_box(knots: int, floor: float = 0.0) -> Box:
+    """Bounds: ``s_k`` in ``[floor, 1]`` (the burn's floor ``F_thr / F_max``,
+    :attr:`BurnScenario.thrust_threshold`, keeps every knot thrusting), ``u_k`` in
+    ``[0.2, 5]`` (log)."""
+    if not 0.0 <= floor < 1.0:
+        raise ValueError(f"`floor` must be in [0, 1), got {floor!r}.")
     names = tuple(f"s{k}" for k in range(knots)) + tuple(f"u{k + 1}" for k in range(knots))
-    return Box(names, [0.0] * knots + [0.2] * knots, [1.0] * knots + [5.0] * knots,
+    return Box(names, [float(floor)] * knots + [0.2] * knots, [1.0] * knots + [5.0] * knots,
                (False,) * knots + (True,) * knots)
 
 
@@ -363,6 +440,8 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float,
     """Start designs of the free profile, strictly inside :func:`free_box`:
 
     - ``trapezoid``: :func:`free_start`;
+    - every ramp below starts at ``F_thr + 0.02 F_max`` (just inside the floor of
+      :func:`free_box`);
     - ``period_ramps``: ramp up over one longitudinal ``period`` [s], hold ``0.98
       F_max``, ramp down over one period (a ramp one period long is the step convolved
       with a box that cancels the mode: no residual ringing in linear theory, and unlike
@@ -373,13 +452,13 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float,
     - ``half_level_ramps``, ``quarter_level_ramps``: ``period_ramps`` at half and a
       quarter of that thrust (longer burns of the same impulse);
     - ``filling_ramps``: ``period_ramps`` at the thrust whose burn lasts ``0.97
-      max_burn_time`` [s] (default ``coast_start``; at most ``0.98 F_max``): the longest
+      max_burn_time`` [s] (default the scenario's; at most ``0.98 F_max``): the longest
       burn of the family that fits the cap.
 
     Segment ratios are scaled to their geometric centre and clipped to ``[0.2, 5]``
     (beyond a ratio of 25 the burn differs from the intended ramps but keeps ``delta_v``).
     """
-    hi, lo = 0.98, 0.02
+    hi, lo = 0.98, float(scenario.thrust_threshold / scenario.F_max) + 0.02
     out = {"trapezoid": free_start(knots)}
     area = float(scenario.impulse) / float(scenario.F_max)  # [s] at full thrust
 
@@ -406,7 +485,7 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float,
     out["half_level_ramps"] = ramps(period, period, 0.5)
     out["quarter_level_ramps"] = ramps(period, period, 0.25)
     # the burn up + hold + down = T lasts T when top (T - period) = area - lo period / 2
-    T = 0.97 * float(scenario.coast_start if max_burn_time is None else max_burn_time)
+    T = 0.97 * float(scenario.max_burn_time if max_burn_time is None else max_burn_time)
     top = (area - 0.5 * lo * period) / max(T - period, 1e-9) if T > 2 * period else hi
     out["filling_ramps"] = ramps(period, period, min(top, hi) / hi)
     return out
@@ -520,11 +599,12 @@ class BurnDesignProblem(eqx.Module):
 
     Constraints (``<= 0``): ``(T_min - softmin T_thrusting) / T_min`` (``T_thrusting``: the
     tension at every save plus ``(1 - w) F_max``, ``w`` a C1 smooth step of ``F(t)`` from 0
-    at ``1.8 T_min`` to 1 at ``2 T_min``, so the constraint is continuous in the knots and
+    at ``0.9 F_thr`` to 1 at ``F_thr``, so the constraint is continuous in the knots and
     covers every save of the reported ``min_tension``), ``(D_min - softmin
-    D_coast) / D_min``, ``(t_burn - max_burn_time) / max_burn_time``; the soft minima span
-    every fuel member. ``m3``, ``l3``: the members (one = nominal). ``max_burn_time``
-    [s]: the latest end of the burn (default and at most ``coast_start``).
+    D_coast) / D_min`` (the coast: burn end to window end), ``(t_burn - max_burn_time) /
+    max_burn_time``; the soft minima span every fuel member. ``m3``, ``l3``: the members
+    (one = nominal). ``max_burn_time`` [s]: the latest end of the burn (default and at
+    most the scenario's, whose run horizon covers its window).
     """
 
     scenario: BurnScenario
@@ -538,10 +618,10 @@ class BurnDesignProblem(eqx.Module):
         if not isinstance(knots, int) or knots < 2:
             raise ValueError(f"`knots` must be an int >= 2, got {knots!r}.")
         self.scenario, self.knots = scenario, knots
-        tb = scenario.coast_start if max_burn_time is None else max_burn_time
-        if not 0 < float(tb) <= float(scenario.coast_start):
-            raise ValueError(f"`max_burn_time` must be in (0, coast_start = "
-                             f"{float(scenario.coast_start)}] [s], got {float(tb)!r}.")
+        tb = scenario.max_burn_time if max_burn_time is None else max_burn_time
+        if not 0 < float(tb) <= float(scenario.max_burn_time):
+            raise ValueError(f"`max_burn_time` must be in (0, the scenario's "
+                             f"{float(scenario.max_burn_time)}] [s], got {float(tb)!r}.")
         self.max_burn_time = jnp.asarray(float(tb))
         self.m3 = jnp.atleast_1d(jnp.asarray(scenario.params.m3 if m3 is None else m3, float))
         self.l3 = jnp.atleast_1d(jnp.asarray(scenario.params.l3 if l3 is None else l3, float))
@@ -764,8 +844,10 @@ def _entry(scenario, name, profile, stats=None) -> dict:
     m = evaluate_profile(scenario, profile)
     e = {"name": name, "thrust_profile": profile.as_dict(), "objective": m["objective"],
          "min_tension": m["min_tension"], "min_tug_debris_distance": m["min_tug_debris_distance"],
-         "closing_speed": m["closing_speed"],
-         "burn_time": float(profile.t[-1]), "success": m["success"]}
+         "closing_speed": m["closing_speed"], "burn_time": m["burn_end"],
+         "coast_window": [m["burn_end"] + float(scenario.coast_gap),
+                          m["burn_end"] + float(scenario.coast_gap + scenario.coast_horizon)],
+         "success": m["success"]}
     if stats is not None:
         e["fresh_sample_mean"], e["fresh_sample_worst"] = stats["mean"], stats["worst"]
         e["fresh_sample_worst_min_tension"] = stats["worst_min_tension"]
@@ -776,21 +858,23 @@ def _entry(scenario, name, profile, stats=None) -> dict:
 
 
 def burn_setup(delta_v: float, *, F_max: float = 10.0, coast_horizon: float = 100.0,
-               params: TowParams | None = None, line: TetherLine | None = None,
-               shaper_ramp: float = 0.2, **kwargs) -> tuple[BurnScenario, dict]:
-    """The scenario whose coast window starts (on a whole second) 10 s after the longest
-    classical burn, with 1 s saves to ``coast_start + coast_horizon``, and the classical
-    profiles (:func:`tether_jax.design.shapers.classical_profiles`). ``kwargs``: the
-    other :class:`BurnScenario` fields."""
+               coast_gap: float = 10.0, params: TowParams | None = None,
+               line: TetherLine | None = None, shaper_ramp: float = 0.2,
+               **kwargs) -> tuple[BurnScenario, dict]:
+    """The scenario whose burn-time cap ``max_burn_time`` is 10 s after the longest
+    classical burn (on a whole second), each profile's coast window ``coast_gap`` after
+    its own burn end and ``coast_horizon`` long, 1 s saves to the common ``t_end``, and
+    the classical profiles (:func:`tether_jax.design.shapers.classical_profiles`).
+    ``kwargs``: the other :class:`BurnScenario` fields."""
     from . import shapers as sh
 
-    base = BurnScenario(params, line, delta_v=delta_v, F_max=F_max, **kwargs)
+    base = BurnScenario(params, line, delta_v=delta_v, F_max=F_max, coast_gap=coast_gap,
+                        coast_horizon=coast_horizon, **kwargs)
     cl = sh.classical_profiles(base.params, base.line, delta_v, F_max, ramp=shaper_ramp)
-    end = max(float(p.t[-1]) for p in cl["profiles"].values())
-    coast_start = float(math.ceil(end + 10.0))
-    t_end = coast_start + float(math.ceil(coast_horizon))
+    end = max(float(burn_end(p)) for p in cl["profiles"].values())
     sc = BurnScenario(base.params, base.line, delta_v=delta_v, F_max=F_max,
-                      coast_start=coast_start, t_end=t_end, n_out=int(t_end) + 1, **kwargs)
+                      max_burn_time=float(math.ceil(end + 10.0)), coast_gap=coast_gap,
+                      coast_horizon=coast_horizon, **kwargs)
     return sc, cl
 
 
@@ -829,7 +913,7 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
         return sample_statistics(scenario, p, *fresh) if fresh is not None else None
 
     shaper_rows = [_entry(scenario, k, p, stats(p)) for k, p in cl["profiles"].items()]
-    box = free_box(knots)
+    box = free_box(knots, float(scenario.thrust_threshold / scenario.F_max))
     problem = BurnDesignProblem(scenario, knots)
     lon = cl["longitudinal"]
     period = 2 * math.pi / (lon["omega"] * math.sqrt(1 - lon["zeta"] ** 2))
@@ -875,9 +959,12 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
     rep["problem"] = {"delta_v": float(scenario.delta_v), "F_max": float(scenario.F_max),
                       "impulse": float(scenario.impulse),
                       "min_tension": float(scenario.min_tension),
-                      "thrusting_threshold": 2.0 * float(scenario.min_tension),
+                      "thrusting_threshold": float(scenario.thrust_threshold),
                       "min_distance": float(scenario.min_distance),
-                      "coast_start": float(scenario.coast_start), "t_end": float(scenario.t_end),
+                      "max_burn_time": float(scenario.max_burn_time),
+                      "coast_gap": float(scenario.coast_gap),
+                      "coast_horizon": float(scenario.coast_horizon),
+                      "t_end": float(scenario.t_end),
                       "stretch_scale": float(scenario.stretch_scale),
                       "speed_scale": float(scenario.speed_scale), "angle_scale": ANGLE_SCALE,
                       "knots": knots, "steps": steps, "polish_iterations": polish_iterations,
