@@ -38,10 +38,11 @@ coasts (``F = 0``) to ``t_end``. Everything below is a function of the series th
   ``F(t) >= F_thr = T_min M / (M - m1)`` (:attr:`BurnScenario.thrust_threshold`: the
   least thrust whose steady tension ``F (M - m1) / M`` reaches ``T_min``, 0.5286 N for the
   Table 1 bodies, 3700 kg with a 200 kg tug, and ``T_min = 0.5`` N); constraint ``>=
-  T_min``. A save on a profile's ramp counts whenever ``F(t_i) >= F_thr`` there (no
-  exception for sharp ramps: a ramp
-  down leaves the tether stretched above the static tension, a step down that slackens
-  the tether while the tug still thrusts is reported as it is);
+  T_min``. A save on a ramp counts whenever ``F(t_i) >= F_thr`` there, with no exception
+  for a profile's ramp down (a ramp's kink excites the longitudinal mode, so the tension
+  can dip below its static value there: that dip counts, and so does a step down that
+  slackens the tether while the tug still thrusts; the shapers' numbers are reported as
+  they are);
 - **min_tug_debris_distance**: the simulator's located minimum over the whole run;
   constraint: the distance from ``t_b`` to the window's end ``>= min_distance``;
 - the burn ends by ``max_burn_time``.
