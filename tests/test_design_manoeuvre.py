@@ -121,7 +121,8 @@ def test_start_candidates_inside_box_and_exact_delta_v():
     lo, hi = np.asarray(box.lower), np.asarray(box.upper)
     c = mn.start_candidates(sc, 3, period=8.64, max_burn_time=100.0)
     assert set(c) == {"trapezoid", "period_ramps", "slow_ramp_down", "full_thrust",
-                      "half_level_ramps", "quarter_level_ramps", "filling_ramps"}
+                      "half_level_ramps", "quarter_level_ramps", "filling_ramps",
+                      "phase_ramps_2", "phase_ramps_4"}  # n = 1: a hold 29x its ramps
     for x in c.values():
         assert np.all(x > lo) and np.all(x < hi)
         p = mn.free_profile(sc, jnp.asarray(x), 3)
@@ -132,6 +133,15 @@ def test_start_candidates_inside_box_and_exact_delta_v():
         assert float(p.t[3] - p.t[2]) == pytest.approx(8.64, rel=1e-9)
         if burn is not None:  # the burn fills 0.97 of the cap
             assert float(p.t[3]) == pytest.approx(burn, rel=1e-9)
+    thr = float(sc.thrust_threshold)
+    c = mn.start_candidates(sc, 4, period=8.64)
+    for n in (1, 2, 4):  # the threshold crossed 0.75 period before the end of the ramp down
+        p = mn.free_profile(sc, jnp.asarray(c[f"phase_ramps_{n}"]), 4)
+        assert math.isclose(float(p.impulse(1e5)), float(sc.impulse), rel_tol=1e-12)
+        assert float(p.F[3]) == pytest.approx(n * thr / 0.75, rel=1e-9)
+        assert float(p.t[4] - p.t[3]) == pytest.approx(n * 8.64, rel=1e-9)
+        assert float(p.t[4]) - float(jnp.interp(thr, p.F[3:][::-1], p.t[3:][::-1])) == (
+            pytest.approx(0.75 * 8.64, rel=1e-9))
 
 
 class _Quadratic(eqx.Module):

@@ -454,7 +454,17 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float,
       quarter of that thrust (longer burns of the same impulse);
     - ``filling_ramps``: ``period_ramps`` at the thrust whose burn lasts ``0.97
       max_burn_time`` [s] (default the scenario's; at most ``0.98 F_max``): the longest
-      burn of the family that fits the cap.
+      burn of the family that fits the cap;
+    - ``phase_ramps_n`` (``n = 1, 2, 4``, those whose impulse leaves a hold and whose
+      segment ratios fit :func:`free_box`): ramp up over
+      one period to ``F_top = n F_thr / 0.75``, hold, ramp down to 0 over ``n`` periods.
+      A linear ramp down from a kink leaves the tension at ``F (M - m1) / M - (r / omega)
+      (M - m1) / M sin(omega (T - t))`` (``r`` its rate, ``T`` its end): it falls below
+      the static value, and below ``T_min`` at ``F = F_thr``, unless the threshold is
+      crossed between half a period and a period before the end; these ramps cross it
+      0.75 period before (:attr:`BurnScenario.thrust_threshold`), so the tension
+      constraint holds on their ramp down (the one-period ramps above violate it unless
+      their top is below ``2 F_thr``).
 
     Segment ratios are scaled to their geometric centre and clipped to ``[0.2, 5]``
     (beyond a ratio of 25 the burn differs from the intended ramps but keeps ``delta_v``).
@@ -463,7 +473,7 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float,
     out = {"trapezoid": free_start(knots)}
     area = float(scenario.impulse) / float(scenario.F_max)  # [s] at full thrust
 
-    def ramps(up, down, level=1.0):  # hold from the impulse: area = ramp + hold + ramp
+    def ramps(up, down, level=1.0, exact=False):  # hold from the impulse: area = ramps + hold
         top = hi * level
         hold = (area - 0.5 * (lo + top) * up - 0.5 * top * down) / top
         hold = max(hold, 0.2 * (up + down))
@@ -474,8 +484,10 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float,
             u = np.concatenate([[up], np.full(inner, hold / inner), [down]])
         else:  # two knots: (F0, F1, 0) -- ramp up, ramp down
             u = np.array([up, down])
-        u = np.clip(u / math.sqrt(u.min() * u.max()), 0.2 + 1e-3, 5.0 - 1e-3)
-        return np.concatenate([s, u])
+        u = u / math.sqrt(u.min() * u.max())
+        if exact and u.max() > 5.0 - 1e-3:
+            return None  # the box's ratio bound would change the ramps' shape
+        return np.concatenate([s, np.clip(u, 0.2 + 1e-3, 5.0 - 1e-3)])
 
     out["period_ramps"] = ramps(period, period)
     out["slow_ramp_down"] = ramps(period, 3 * period)
@@ -489,6 +501,15 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float,
     T = 0.97 * float(scenario.max_burn_time if max_burn_time is None else max_burn_time)
     top = (area - 0.5 * lo * period) / max(T - period, 1e-9) if T > 2 * period else hi
     out["filling_ramps"] = ramps(period, period, min(top, hi) / hi)
+    thr = float(scenario.thrust_threshold)
+    for n in (1, 2, 4):
+        top = n * thr / 0.75 / float(scenario.F_max)  # fraction of F_max
+        if top > hi:
+            continue
+        spent = 0.5 * (lo + top) * period + 0.5 * top * n * period  # ramps' area [s F_max]
+        x = ramps(period, n * period, top / hi, exact=True) if spent < area else None
+        if x is not None:  # a hold remains and the segment ratios fit the box
+            out[f"phase_ramps_{n}"] = x
     return out
 
 
