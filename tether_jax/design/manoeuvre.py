@@ -458,13 +458,13 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float,
     - ``phase_ramps_n`` (``n = 1, 2, 4``, those whose impulse leaves a hold and whose
       segment ratios fit :func:`free_box`): ramp up over
       one period to ``F_top = n F_thr / 0.75``, hold, ramp down to 0 over ``n`` periods.
-      A linear ramp down from a kink leaves the tension at ``F (M - m1) / M - (r / omega)
-      (M - m1) / M sin(omega (T - t))`` (``r`` its rate, ``T`` its end): it falls below
-      the static value, and below ``T_min`` at ``F = F_thr``, unless the threshold is
-      crossed between half a period and a period before the end; these ramps cross it
-      0.75 period before (:attr:`BurnScenario.thrust_threshold`), so the tension
-      constraint holds on their ramp down (the one-period ramps above violate it unless
-      their top is below ``2 F_thr``).
+      A linear ramp down from a kink at rest, lasting whole periods, leaves the tension
+      at ``(F - (r / omega) sin(omega (T - t))) (M - m1) / M`` (undamped linear theory;
+      ``r`` its rate, ``T`` its end): below ``T_min`` where ``F = F_thr`` unless the
+      threshold is crossed between half a period and a period before the end (mod one
+      period). These ramps cross it 0.75 period before the end, so the tension
+      constraint holds on their ramp down; the one-period ramps above cross it too late
+      unless their top is below ``2 F_thr``.
 
     Segment ratios are scaled to their geometric centre and clipped to ``[0.2, 5]``
     (beyond a ratio of 25 the burn differs from the intended ramps but keeps ``delta_v``).
