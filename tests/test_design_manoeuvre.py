@@ -316,7 +316,9 @@ def test_cli_errors(capsys):
                       (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
                         "--grid-restarts", "11"], "--grid-restarts"),
                       (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
-                        "--x0", "x.json"], "--x0")):
+                        "--x0", "x.json"], "--x0"),
+                      (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
+                        "--min-tension", "9.6"], "thrusting threshold")):
         assert cli_main(argv) == 2
         err = capsys.readouterr().err
         assert msg in err and len(err.strip().splitlines()) == 1, err
