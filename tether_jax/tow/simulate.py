@@ -207,7 +207,10 @@ def simulate(
             tension is the paper model's tension evaluated on the linear motion).
         rtol, atol: error control; the defaults reach about 1e-10 relative accuracy
             (measured in tests and benchmarks/bench_tow.py).
-        solver: diffrax solver name (see :func:`tether_jax.integrate`).
+        solver: diffrax solver name (see :func:`tether_jax.integrate`); ``"dopri8_unrolled"``
+            runs one trajectory 1.5-2.8x faster than the default ``"dopri8"`` (same steps,
+            same result to rounding) but compiles in ~4 s instead of ~2.6 s
+            (docs/performance.md).
         max_steps: step budget.
         throw: raise on solver failure; pass ``False`` under ``vmap`` and read
             ``success``.
