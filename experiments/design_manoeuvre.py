@@ -7,7 +7,8 @@ objective over fresh fuel members; the trade-off of the objective against the bu
 the classical shapers at lower thrust levels (``--levels``, fractions of F_max: longer
 burns of the same delta-v, modes recomputed at each level; left out past the burn-time cap)
 and the optimum under caps on the burn's end (``--caps``, multiples of the step's burn
-time; starts include the one-period ramps whose burn fills the cap). Every profile is
+time; starts include the one-period ramps and the phase ramps whose burn fills the
+cap). Every profile is
 judged on its own coast window (10 s after its burn end, ``--coast-horizon`` long). Every
 design ends with at most ``--restarts`` (capped: ``--trade-restarts``) polish restarts
 from a lower star-grid neighbour. Writes
@@ -109,6 +110,9 @@ def main(argv=None):
         prob = mn.BurnDesignProblem(sc, args.knots, max_burn_time=cap)
         starts = mn.start_candidates(sc, args.knots, period, max_burn_time=cap)
         starts["nominal_optimum"] = x_nominal
+        x_cap = mn.cap_phase_ramps(sc, args.knots, period, cap)
+        if x_cap is not None:  # phase_ramps stretched to fill the cap
+            starts["cap_phase_ramps"] = x_cap
         d = mn.design_burn(prob, box, starts, steps=args.trade_steps,
                            polish_iterations=args.polish, restarts=args.trade_restarts)
         prof = prob.profile(jnp.asarray(d["x"]))

@@ -144,6 +144,25 @@ def test_start_candidates_inside_box_and_exact_delta_v():
             pytest.approx(0.75 * 8.64, rel=1e-9))
 
 
+def test_cap_phase_ramps_fill_the_cap_and_cross_the_threshold_in_phase():
+    sc = mn.BurnScenario(delta_v=0.05, F_max=10.0)
+    P, thr = 8.64, float(sc.thrust_threshold)
+    box = mn.free_box(4, thr / float(sc.F_max))
+    for cap, n in ((74.4, 6), (148.8, 2)):  # n = 7 at 74.4 s: segment ratio 40 > 25
+        x = mn.cap_phase_ramps(sc, 4, P, cap)
+        assert np.all(x > np.asarray(box.lower)) and np.all(x < np.asarray(box.upper))
+        p = mn.free_profile(sc, jnp.asarray(x), 4)
+        assert math.isclose(float(p.impulse(1e5)), float(sc.impulse), rel_tol=1e-12)
+        assert float(mn.burn_end(p)) == pytest.approx(0.97 * cap, rel=1e-9)
+        assert float(p.t[1]) == pytest.approx(P, rel=1e-9)  # ramp up over one period
+        assert float(p.t[4] - p.t[3]) == pytest.approx(n * P, rel=1e-9)  # n periods down
+        before = (float(p.t[4]) - float(jnp.interp(thr, p.F[3:][::-1], p.t[3:][::-1]))) / P
+        assert 0.5 <= before % 1.0 <= 1.0 and abs(before % 1.0 - 0.75) < 0.05
+    # too short for a whole-period ramp down crossing in phase; no hold with two knots
+    assert mn.cap_phase_ramps(sc, 4, P, 37.2) is None
+    assert mn.cap_phase_ramps(sc, 2, P, 74.4) is None
+
+
 class _Quadratic(eqx.Module):
     """min (x0 - 2)^2 + 10 (x1 - x0^2)^2 s.t. x0 <= 1.5 (constrained optimum (1.5, 2.25))."""
 

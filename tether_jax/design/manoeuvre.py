@@ -513,6 +513,45 @@ def start_candidates(scenario: BurnScenario, knots: int, period: float,
     return out
 
 
+def cap_phase_ramps(scenario: BurnScenario, knots: int, period: float,
+                    max_burn_time: float) -> np.ndarray | None:
+    """The ``phase_ramps_n`` start of :func:`start_candidates` stretched to fill a burn-time
+    cap: the burn ends at ``0.97 max_burn_time`` [s]; ramp up over one longitudinal
+    ``period`` [s] from ``F_thr + 0.02 F_max``, hold, ramp down to 0 over ``n`` whole
+    periods, the top thrust ``F_top`` fixed by the impulse (not ``n F_thr / 0.75``). The
+    threshold is then crossed ``n period F_thr / F_top`` before the end; ``n`` is the one
+    whose crossing, modulo one period, is nearest 0.75 period before the end, among those
+    between half a period and a period (where the ramp's own oscillation holds the tension
+    up, :func:`start_candidates`) whose top is at most ``0.98 F_max`` and whose segment
+    ratios fit :func:`free_box`.
+
+    Returns:
+        the design ``x`` of :func:`free_profile`, or ``None`` when no ``n`` qualifies
+        (e.g. caps shorter than about 60 s with ``delta_v`` 0.05 m/s, F_max 10 N) or
+        ``knots < 3`` (no hold).
+    """
+    if knots < 3:
+        return None
+    hi, F_max = 0.98, float(scenario.F_max)
+    thr = float(scenario.thrust_threshold) / F_max
+    lo, area = thr + 0.02, float(scenario.impulse) / F_max  # area [s] at full thrust
+    T = 0.97 * float(max_burn_time)
+    best, best_score = None, math.inf
+    n = 1
+    while (hold := T - (1 + n) * period) > 0:
+        top = (area - 0.5 * lo * period) / (T - 0.5 * (1 + n) * period)  # fraction of F_max
+        phase = (n * thr / top) % 1.0  # crossing before the end [periods], mod one period
+        u = np.concatenate([[period], np.full(knots - 2, hold / (knots - 2)), [n * period]])
+        if lo < top <= hi and 0.5 <= phase <= 1.0 and u.max() / u.min() < 25.0 * (1 - 1e-3) ** 2:
+            if abs(phase - 0.75) < best_score:
+                s = np.full(knots, top)
+                s[0] = lo
+                best = np.concatenate([s, u / math.sqrt(u.min() * u.max())])
+                best_score = abs(phase - 0.75)
+        n += 1
+    return best
+
+
 _SOLVE_ERRORS = (eqx.EquinoxRuntimeError, jax.errors.JaxRuntimeError)
 """Raised by a value-and-Jacobian call whose solve fails inside the derivative (seen: a
 non-finite implicit derivative of a taut/slack event time for some fuel members)."""
