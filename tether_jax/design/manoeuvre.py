@@ -790,12 +790,10 @@ def refine_burn(problem: "BurnDesignProblem", box: Box, design: dict, *, restart
         final star grid) and ``"restarts"``: one record per restart ``{"from",
         "start_objective", "objective", "polish_evaluations", "improved"}``.
     """
-    from ._optim import evaluate_with_jacobian
+    from ._optim import _strictly_inside, evaluate_with_jacobian
 
     d = dict(design)
     recs = list(d.get("restarts", []))
-    lo, hi = np.asarray(box.lower), np.asarray(box.upper)
-    margin = 1e-6 * (hi - lo)
     try:  # compare on one program: the design's objective as the polish and the grid see it
         ev = evaluate_with_jacobian(problem, jnp.asarray(d["x"], float))[0]
         if bool(ev.success) and math.isfinite(float(ev.objective)):
@@ -804,7 +802,7 @@ def refine_burn(problem: "BurnDesignProblem", box: Box, design: dict, *, restart
         pass
 
     def restart(name, x0, J0):
-        x0 = np.clip(np.asarray(x0, float), lo + margin, hi - margin)
+        x0 = _strictly_inside(box, x0)
         pol = polish(problem, box, x0, d["multipliers"], scale=d["scale"],
                      iterations=polish_iterations, rounds=polish_rounds)
         J = pol["objective_best"] if pol["feasible"] else J0
