@@ -14,6 +14,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int, PyTree
 
 from ._config import require_x64
+from ._replay_adjoint import ReplayAdjoint, replay_solve
 from ._unrolled_rk import UnrolledERK
 
 SOLVERS = {
@@ -70,7 +71,7 @@ def integrate(
     dt0: float | None = None,
     throw: bool = True,
     progress: bool = False,
-    adjoint: dfx.AbstractAdjoint | None = None,
+    adjoint: dfx.AbstractAdjoint | ReplayAdjoint | None = None,
     event: dfx.Event | None = None,
     saveat: dfx.SaveAt | None = None,
     jump_ts: Float[Array, " jumps"] | None = None,
@@ -94,7 +95,10 @@ def integrate(
             under ``vmap``).
         progress: show a progress meter: diffrax's tqdm bar on stderr when tqdm is
             installed (the ``studies`` extra), else its text meter on stdout.
-        adjoint: diffrax adjoint; default ``RecursiveCheckpointAdjoint``.
+        adjoint: diffrax adjoint; default ``RecursiveCheckpointAdjoint``; or
+            :class:`ReplayAdjoint` (reverse mode by replaying the accepted steps: about
+            half the cost and a fraction of the compile time, ``dopri8`` with the default
+            ``SaveAt(ts=ts)`` only, no forward mode; see its docstring).
         event: optional diffrax event that terminates the solve.
         saveat: a ``diffrax.SaveAt`` that replaces the default ``SaveAt(ts=ts)`` (e.g.
             the final state, or per-step values through ``SubSaveAt(steps=True, fn=...)``);
@@ -118,22 +122,33 @@ def integrate(
         raise ValueError("`t0` requires `saveat` (the `ts` grid must start at the initial "
                          "time).")
     meter = _progress_meter() if progress else dfx.NoProgressMeter()
-    sol = dfx.diffeqsolve(
-        dfx.ODETerm(vector_field),
-        SOLVERS[solver](),
-        ts[0] if t0 is None else t0,
-        ts[-1],
-        dt0,
-        y0,
-        args=args,
-        saveat=dfx.SaveAt(ts=ts) if saveat is None else saveat,
-        stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol, jump_ts=jump_ts),
-        max_steps=max_steps,
-        throw=throw,
-        progress_meter=meter,
-        adjoint=adjoint if adjoint is not None else dfx.RecursiveCheckpointAdjoint(),
-        event=event,
-    )
+    if isinstance(adjoint, ReplayAdjoint):
+        if solver not in ("dopri8", "dopri8_unrolled"):
+            raise ValueError("`adjoint=ReplayAdjoint()` replays Dopri8 steps: `solver` must be "
+                             f"'dopri8' or 'dopri8_unrolled', got {solver!r}.")
+        if saveat is not None or event is not None or jump_ts is not None or t0 is not None:
+            raise ValueError("`adjoint=ReplayAdjoint()` supports the default `SaveAt(ts=ts)` "
+                             "only: no `saveat`, `event`, `jump_ts` or `t0`.")
+        cfg = (("solver", SOLVERS[solver]), ("rtol", rtol), ("atol", atol),
+               ("max_steps", max_steps), ("dt0", dt0), ("throw", throw), ("meter", meter))
+        sol = replay_solve((vector_field, y0, args), ts, cfg)
+    else:
+        sol = dfx.diffeqsolve(
+            dfx.ODETerm(vector_field),
+            SOLVERS[solver](),
+            ts[0] if t0 is None else t0,
+            ts[-1],
+            dt0,
+            y0,
+            args=args,
+            saveat=dfx.SaveAt(ts=ts) if saveat is None else saveat,
+            stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol, jump_ts=jump_ts),
+            max_steps=max_steps,
+            throw=throw,
+            progress_meter=meter,
+            adjoint=adjoint if adjoint is not None else dfx.RecursiveCheckpointAdjoint(),
+            event=event,
+        )
     stats = sol.stats
     return ODESolution(
         ts=sol.ts,

@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..solve import integrate
+from ..solve import ReplayAdjoint, integrate
 from ..tow import TowParams, make_model
 from ..tow.spatial import SpatialTow, TetherLine, simulate_spatial
 from ._optim import Box, Evaluation, evaluate_design, soft_min
@@ -219,8 +219,10 @@ class TowDesignProblem(eqx.Module):
         line: :class:`~tether_jax.tow.TetherLine` of the spatial model (``None`` for the
             planar ones; default ``TetherLine(EA=1e5)``, no damping).
         adjoint: how the planar solve is differentiated (static): ``"reverse"`` (default;
-            ``jax.grad``/``jacrev``, diffrax's recursive checkpointing) or ``"forward"``
-            (``jax.jvp``/``jacfwd`` only, diffrax's ``ForwardMode``). The optimiser's
+            ``jax.grad``/``jacrev``, diffrax's recursive checkpointing), ``"forward"``
+            (``jax.jvp``/``jacfwd`` only, diffrax's ``ForwardMode``) or ``"replay"``
+            (``jax.grad``/``jacrev`` only, :class:`tether_jax.solve.ReplayAdjoint`: the
+            accepted Dopri8 steps replayed backwards; ``solver`` ``"dopri8"``). The optimiser's
             Jacobian (:func:`~tether_jax.design.evaluate_with_jacobian`) uses the forward
             twin (:meth:`forward_mode`) whatever this is: with 4 design variables it
             cost 7.6x a forward evaluation in one run, reverse mode 9.8x
@@ -268,10 +270,11 @@ class TowDesignProblem(eqx.Module):
             raise ValueError("`line` (the elastic tether) applies to model='spatial' only.")
         self.n_out, self.model, self.rtol, self.atol = n_out, model, rtol, atol
         self.solver = solver
-        if adjoint not in ("reverse", "forward"):
-            raise ValueError(f"`adjoint` must be 'reverse' or 'forward', got {adjoint!r}.")
-        if adjoint == "forward" and model == "spatial":
-            raise ValueError("`adjoint='forward'` applies to the planar models; the spatial "
+        if adjoint not in ("reverse", "forward", "replay"):
+            raise ValueError("`adjoint` must be 'reverse', 'forward' or 'replay', got "
+                             f"{adjoint!r}.")
+        if adjoint != "reverse" and model == "spatial":
+            raise ValueError(f"`adjoint={adjoint!r}` applies to the planar models; the spatial "
                              "solve (located switches) is differentiated in reverse mode.")
         self.adjoint = adjoint
         if model == "spatial" and line is None:
@@ -287,9 +290,11 @@ class TowDesignProblem(eqx.Module):
             return self._run_spatial(p, ramp)
         ts = jnp.linspace(0.0, 1.0, self.n_out) * self.horizon
         tow = RampedTow(p, ramp, self.model)
+        adjoint = {"reverse": None, "forward": dfx.ForwardMode(),
+                   "replay": ReplayAdjoint()}[self.adjoint]
         sol = integrate(tow.vector_field, (self.angles0, jnp.zeros(3)), ts, rtol=self.rtol,
                         atol=self.atol, solver=self.solver, max_steps=16_384, throw=False,
-                        adjoint=dfx.ForwardMode() if self.adjoint == "forward" else None)
+                        adjoint=adjoint)
         q, qd = sol.ys
         tension = jax.vmap(tow.tension)(sol.ts, q, qd)
         return TowRun(sol.ts, q, qd, jax.vmap(ramp)(sol.ts), tension, sol.success)
