@@ -246,6 +246,28 @@ def test_damping_dissipates(slack_run):
     assert float(r.max_tension) < float(slack_run.max_tension)  # a damped snap is softer
 
 
+def test_brief_contact_inside_one_step_is_located(slack_run):
+    """A graze: no thrust, the slack tether, the debris spinning at 0.05 rad/s, the tug
+    placed so that the chord's maximum (near t = 75.5 s) exceeds the rest length by about
+    1 cm: a contact of 2.2 s, about 0.8 N, inside one of the free flight's ~6 s steps.
+    The step-end switching condition alone stepped over it (one slack segment, no
+    tension); the graze check stops the slack segment after the chord's maximum, finds
+    the stretch positive, and re-runs the segment to locate the contact."""
+    p = TowParams(l1=100.0, F=0.0)
+    r = simulate_spatial(p, [0.0] * 5, [0.05, 0.0, 0.0, 0.0], line=TetherLine(EA=1e4),
+                         tether="elastic", stretch0=-13.898, t_end=2 * np.pi / 0.05,
+                         n_out=N_OUT, rtol=1e-9, atol=1e-10)
+    n = int(r.num_segments)
+    taut = np.asarray(r.segment_taut)[:n]
+    start, end = np.asarray(r.segment_start)[:n], np.asarray(r.segment_end)[:n]
+    assert bool(r.success) and n == 3 and list(taut) == [False, True, False]
+    assert 70.0 < start[1] < 76.0 and 0.5 < end[1] - start[1] < 5.0
+    assert 0.1 < float(r.max_tension) < 3.0 and start[1] < float(r.max_tension_time) < end[1]
+    assert np.all(np.isfinite(np.asarray(r.segment_start)[n:]) == False)  # noqa: E712
+    h = np.asarray(r.jacobi)  # no damping: conserved through the contact
+    assert np.max(np.abs(h - h[0])) < 1e-7 * np.abs(h[0])
+
+
 def test_elastic_converges_to_rigid_as_EA_grows():
     t_end, errs = 60.0, []
     rig = simulate_spatial(CASE1, A0, t_end=t_end, n_out=N_OUT)  # rtol 1e-11: error 2e-10

@@ -555,6 +555,33 @@ def _monitor(model, t, y, mode):
     return jnp.stack([model.tension(t, x, xd, mode), dist, ddist])
 
 
+GRAZE_RATE = 1e-6  # [m/s]: the graze check stops a slack segment where s' = -GRAZE_RATE
+
+
+def _leaf_sum(fn):
+    def summed(y, args):
+        f, aux = fn(y, args)
+        return sum(jax.tree.leaves(f)), aux
+
+    return summed
+
+
+class _EventBisection(optx.Bisection):
+    """:class:`optimistix.Bisection` for a diffrax event with several conditions: diffrax
+    hands the root finder one value per condition, the triggered one's value and zeros
+    (all of them scalars), and this bisects their sum."""
+
+    def init(self, fn, y, args, options, f_struct, aux_struct, tags):
+        scalar = jax.ShapeDtypeStruct((), jax.tree.leaves(f_struct)[0].dtype)
+        return super().init(_leaf_sum(fn), y, args, options, scalar, aux_struct, tags)
+
+    def step(self, fn, y, args, options, state, tags):
+        return super().step(_leaf_sum(fn), y, args, options, state, tags)
+
+    def terminate(self, fn, y, args, options, state, tags):
+        return super().terminate(_leaf_sum(fn), y, args, options, state, tags)
+
+
 @eqx.filter_jit
 def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments):
     t_end = ts[-1]
@@ -570,30 +597,56 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments):
         # below 1e-9 s and |g| below 1e-9 N. flip=True: the condition decreases through the
         # root (and, in members of a vmapped batch where no event fired, diffrax hands the
         # root finder t_next - t, which has no sign change: no bracket check)
-        cond = lambda t, y, args, **kw: jnp.min((2.0 * args - 1.0) * model.switching(*y))
-        event = dfx.Event(cond, optx.Bisection(rtol=1e-14, atol=1e-9, flip=True), direction=False)
+        switch = lambda t, y, args, **kw: jnp.min((2.0 * args - 1.0) * model.switching(*y))
+        # the graze check: diffrax sees a condition at step ends only, and a slack segment
+        # (free flight: long steps) can step over a brief contact whose two roots fall in
+        # one step (it did: a 2.6 s contact, peak tension 0.01 N, inside a 3.5 s step of the
+        # burn's coast: J 25 % off). Each slack segment's stretch rate s' crosses
+        # -GRAZE_RATE just after each maximum of its stretch: the solve stops there, and a
+        # stretch s > 0 at that stop means a contact was stepped over: the segment is re-run
+        # to end at that stop, whose last step brackets the contact's start.
+        graze = tuple(
+            (lambda t, y, args, j=j, **kw:
+             jnp.where(args[j] < 0.5, model.stretch(*y)[1][j] + GRAZE_RATE, 1.0))
+            for j in range(n_seg))
+        event = dfx.Event((switch, graze), _EventBisection(rtol=1e-14, atol=1e-9, flip=True),
+                          direction=False)
     else:
         event = None
 
     def active(carry):
-        t0, y, mode, done, nsteps, acc = carry
+        t0, y, mode, done, nsteps, acc, retry = carry
         t0 = jnp.where(done, t_end, t0)
+        stop = jnp.minimum(t_end, retry)  # a re-run segment ends (a step) at `retry`
         saveat = dfx.SaveAt(
             subs=[
-                dfx.SubSaveAt(ts=jnp.clip(ts, t0, t_end)),
+                dfx.SubSaveAt(ts=jnp.clip(ts, t0, stop)),
                 dfx.SubSaveAt(t1=True),
                 dfx.SubSaveAt(steps=True, fn=lambda t, y, m: _monitor(model, t, y, m)),
             ]
         )
         sol = dfx.diffeqsolve(
-            term, dfx.Dopri8(), t0, t_end, None, y, args=mode, saveat=saveat,
+            term, dfx.Dopri8(), t0, stop, None, y, args=mode, saveat=saveat,
             stepsize_controller=ctrl, max_steps=max_steps, throw=False, event=event,
         )
         t1 = sol.ts[1][0]
         y1 = jax.tree.map(lambda a: a[0], sol.ys[1])
         ok = dfx.is_successful(sol.result) | dfx.is_event(sol.result)
+        if n_seg:
+            fired_switch, fired_graze = sol.event_mask
+            fired_switch = fired_switch & ~done
+            fired_graze = jnp.any(jnp.stack(fired_graze)) & ~done
+            g1 = model.switching(*y1)
+            missed = fired_graze & jnp.any((mode < 0.5) & (g1 > 0))
+            rerun = missed & ~jnp.isfinite(retry)  # re-run once; after that, switch at t1
+            flip = fired_switch | (missed & ~rerun)
+            j = jnp.where(fired_switch, jnp.argmin(jnp.abs(g1)),
+                          jnp.argmax(jnp.where(mode < 0.5, g1, -jnp.inf)))
+            new_mode = jnp.where(flip, mode.at[j].set(1.0 - mode[j]), mode)
+        else:
+            rerun, new_mode = jnp.array(False), mode
         # save grid: the points inside [t0, t1] belong to this segment
-        inside = (ts >= t0) & (ts <= t1) & ~done
+        inside = (ts >= t0) & (ts <= t1) & ~done & ~rerun
         x_acc, xd_acc, mode_acc = acc
         x_acc = jnp.where(inside[:, None], sol.ys[0][0], x_acc)
         xd_acc = jnp.where(inside[:, None], sol.ys[0][1], xd_acc)
@@ -618,23 +671,21 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments):
         ic = jnp.argmax(cross)
         tc = _first_root(tm[jnp.stack([ic, ic + 1, jnp.minimum(ic + 2, tm.shape[0] - 1)])],
                          mon[jnp.stack([ic, ic + 1, jnp.minimum(ic + 2, tm.shape[0] - 1)]), 0])
-        tc = jnp.where(jnp.any(cross) & ~done, tc, jnp.inf)
+        skip = done | rerun  # no record: finished, or a re-run follows
+        tc = jnp.where(jnp.any(cross) & ~skip, tc, jnp.inf)
         taut = mode[-1] > 0.5 if n_seg else jnp.array(True)
         nan = jnp.nan
         rec = (
-            jnp.where(done, nan, t0), jnp.where(done, nan, t1), taut & ~done,
-            jnp.where(done, nan, Tmax), jnp.where(done, nan, tTmax),
-            jnp.where(done, nan, dmin[idd]), jnp.where(done, nan, tdmin[idd]), tc,
+            jnp.where(skip, nan, t0), jnp.where(skip, nan, t1), taut & ~skip,
+            jnp.where(skip, nan, Tmax), jnp.where(skip, nan, tTmax),
+            jnp.where(skip, nan, dmin[idd]), jnp.where(skip, nan, tdmin[idd]), tc,
         )
-        if n_seg:
-            fired = jnp.any(jnp.stack(jax.tree.leaves(sol.event_mask)))
-            j = jnp.argmin(jnp.abs(model.switching(*y1)))
-            new_mode = jnp.where(fired & ~done, mode.at[j].set(1.0 - mode[j]), mode)
-        else:
-            new_mode = mode
         finished = done | (t1 >= t_end) | ~ok
         nsteps = nsteps + jnp.where(done, 0, sol.stats["num_steps"])
-        carry = (t1, y1, new_mode, finished, nsteps, (x_acc, xd_acc, mode_acc))
+        # a re-run starts again from this segment's start and ends at t1
+        keep = lambda new, old: jax.tree.map(lambda u, v: jnp.where(rerun, v, u), new, old)
+        carry = (keep(t1, t0), keep(y1, y), new_mode, finished & ~rerun, nsteps,
+                 (x_acc, xd_acc, mode_acc), jnp.where(rerun, t1, jnp.inf))
         return carry, (rec, ok | done)
 
     def skip(carry):  # after t_end: nothing to integrate (a real branch unless vmapped)
@@ -647,9 +698,13 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments):
     nx = y0[0].shape[0]
     nan_grid = jnp.full((ts.shape[0], nx), jnp.nan)
     acc0 = (nan_grid, nan_grid, jnp.ones((ts.shape[0], max(n_seg, 1))))
-    carry0 = (ts[0], y0, mode0, jnp.array(False), jnp.zeros((), int), acc0)
+    carry0 = (ts[0], y0, mode0, jnp.array(False), jnp.zeros((), int), acc0,
+              jnp.full((), jnp.inf))
     carry, (rec, oks) = jax.lax.scan(segment, carry0, None, length=max_segments)
-    t_last, _, _, done, nsteps, (xs, xds, modes) = carry
+    t_last, _, _, done, nsteps, (xs, xds, modes), _ = carry
+    # the segments in order, the unused and re-run iterations' empty records last
+    order = jnp.argsort(~jnp.isfinite(rec[0]), stable=True)
+    rec = jax.tree.map(lambda a: a[order], rec)
     return rec, xs, xds, modes, done & jnp.all(oks) & (t_last >= t_end), nsteps
 
 
