@@ -36,7 +36,13 @@ carries ``T = EA s / ls + c s' / ls`` while it is *taut*, ``0`` while *slack*, w
 positive: it never pushes, and a slack line transmits nothing even while it closes fast;
 for ``c = 0`` this is ``T = EA max(0, s) / ls``). The switch is located exactly: the
 integration runs in segments, each with the taut/slack mode of every tether segment
-fixed (smooth vector field), and a diffrax event on ``g`` ends it.
+fixed (smooth vector field), and a diffrax event on ``g`` ends it. An event is seen at
+step ends only, so a slack segment (free flight, long steps) could step over a brief
+contact; each slack segment's solve also stops just after every maximum of its stretch
+(``s' = -GRAZE_RATE``), and when the stretch is positive there the segment is re-run to
+end at that point, so that its last step brackets the contact's start. (A slack dip
+shorter than a step of a *taut* segment is not guarded: taut steps resolve the tether's
+axial oscillation.)
 """
 
 from typing import ClassVar
