@@ -7,6 +7,7 @@ each target error, the cheapest setting whose final error is <= the target is re
     python benchmarks/bench_tow.py [--json] [--batch 1024] [--target 5e-11]
         [--targets 1e-6 1e-8] [--repeats 5] [--cpu-devices N] [--no-heyoka] [--no-scipy]
         [--single-solver dopri8_unrolled] [--no-gradient] [--gradient-reverse]
+        [--gradient-only]
 
 tether_jax runs :func:`tether_jax.tow.simulate` (the generated lean equations, one array
 state, diffrax Dopri8) for one trajectory, and the same function vmapped over a batch of
@@ -30,9 +31,12 @@ Gradient (unless ``--no-gradient``): the tow design problem's objective and cons
 medians of interleaved runs, ``ratio_gradient_over_forward``; the reverse-mode gradient
 of the optimiser's scalar loss (the augmented-Lagrangian merit: ``J^T w``, one forward and
 one reverse pass, ``jax.vjp``): ``gradient_merit_reverse_ms``,
-``ratio_gradient_merit_reverse_over_forward``; ``--gradient-reverse`` adds ``jax.jacrev``
-of the objective and constraint (``gradient_reverse_ms``). Compile times:
-``gradient_<kind>_first_call_s``.
+``ratio_gradient_merit_reverse_over_forward``; the same merit gradient and the Jacobian
+(``jax.jacrev``) with the replay adjoint (``TowDesignProblem(adjoint="replay")``,
+:class:`tether_jax.solve.ReplayAdjoint`): ``gradient_merit_replay_ms``,
+``gradient_jacobian_replay_ms`` and their ratios; ``--gradient-reverse`` adds
+``jax.jacrev`` of the objective and constraint (``gradient_reverse_ms``). Compile times:
+``gradient_<kind>_first_call_s``. ``--gradient-only``: just these.
 """
 
 import argparse
@@ -212,9 +216,12 @@ def _gradient(repeats, reverse):
     # the augmented-Lagrangian merit's gradient is J^T w with w = (1/s, mu max(0, lam/mu +
     # g)) (design._optim._update): one forward and one reverse pass, whatever w is
     w = jnp.ones(2)
+    replay = tow.TowDesignProblem(adjoint="replay")
     fns = {"forward": lambda: _optim.evaluate_design(prob, x),
            "jacobian": lambda: _optim.evaluate_with_jacobian(prob, x),
-           "merit_reverse": lambda: merit_vjp(prob, x, w)}
+           "merit_reverse": lambda: merit_vjp(prob, x, w),
+           "merit_replay": lambda: merit_vjp(replay, x, w),
+           "jacobian_replay": lambda: _optim.evaluate_with_jacobian(replay, x)}
     if reverse:
         rj = eqx.filter_jit(rev)
         fns["reverse"] = lambda: rj(prob, x)
@@ -233,7 +240,12 @@ def _gradient(repeats, reverse):
             "ratio_gradient_over_forward": med["jacobian"] / med["forward"],
             "ratio_gradient_over_forward_min": min(times["jacobian"]) / min(times["forward"]),
             "gradient_merit_reverse_ms": 1e3 * med["merit_reverse"],
-            "ratio_gradient_merit_reverse_over_forward": med["merit_reverse"] / med["forward"]}
+            "ratio_gradient_merit_reverse_over_forward": med["merit_reverse"] / med["forward"],
+            "gradient_merit_replay_ms": 1e3 * med["merit_replay"],
+            "ratio_gradient_merit_replay_over_forward": med["merit_replay"] / med["forward"],
+            "gradient_jacobian_replay_ms": 1e3 * med["jacobian_replay"],
+            "ratio_gradient_jacobian_replay_over_forward":
+                med["jacobian_replay"] / med["forward"]}
     if reverse:
         out |= {"gradient_reverse_ms": 1e3 * med["reverse"],
                 "ratio_gradient_reverse_over_forward": med["reverse"] / med["forward"]}
@@ -260,6 +272,8 @@ def main(argv=None):
                     "dopri8_unrolled: faster, slower to compile")
     ap.add_argument("--no-gradient", action="store_true")
     ap.add_argument("--gradient-reverse", action="store_true")
+    ap.add_argument("--gradient-only", action="store_true",
+                    help="only the gradient figures (no single, batch or peer runs)")
     a = ap.parse_args(argv)
 
     import jax
@@ -269,6 +283,10 @@ def main(argv=None):
     import tether_jax as tj
     from tether_jax.tow import TowParams, _lean
 
+    if a.gradient_only:
+        out = _gradient(a.repeats, a.gradient_reverse)
+        print(json.dumps(out) if a.json else "\n".join(f"{k:40s} {v}" for k, v in out.items()))
+        return out
     p = TowParams(l1=30.0, F=2.0)
     J = Jax(p, a.model, a.batch_layout, a.single_solver)
     t = time.perf_counter()

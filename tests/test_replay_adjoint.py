@@ -83,6 +83,7 @@ def test_replay_rejects_what_it_does_not_support():
         jax.jvp(lambda th: loss(th, ReplayAdjoint()), (THETA,), (THETA,))
 
 
+@pytest.mark.slow  # ~20 s on 2 loaded cores (the tow's gradient program compiles in ~15 s)
 def test_tow_design_replay_gradient():
     """The design problem's merit-like scalar ``w . (objective, constraint)`` by the replay
     adjoint (one reverse pass, what the optimiser takes) against central differences,

@@ -50,14 +50,17 @@ class ReplayAdjoint(eqx.Module):
     ``RecursiveCheckpointAdjoint`` to ~1e-7 relative at rtol 1e-9 (tests/test_replay_adjoint.py).
     The save times ``ts`` get no gradient.
 
-    Limits: solver ``"dopri8"`` or ``"dopri8_unrolled"``; the default ``SaveAt(ts=ts)``
-    only (no ``saveat``, ``event``, ``jump_ts`` or ``t0``); no forward mode (``jax.jvp``,
-    ``jacfwd``); ``jit``, ``vmap`` and ``grad`` compatible. It records ``max_steps + 1``
-    states: keep ``max_steps`` near the need.
+    Limits: solver ``"dopri8"``; the default ``SaveAt(ts=ts)`` only (no ``saveat``,
+    ``event``, ``jump_ts`` or ``t0``); no forward mode (``jax.jvp``, ``jacfwd``: a
+    ``TypeError``); ``jit``, ``vmap`` and ``grad`` compatible. It records ``max_steps + 1``
+    states: keep ``max_steps`` near the need. Second derivatives are not supported.
 
     Cost per accepted step of the backward pass: 13 evaluations of the vector field and
-    13 of its ``jax.vjp`` (the stages' states recomputed from the recorded ``y_k``); the
-    measured costs against recursive checkpointing are in docs/performance.md.
+    13 of its ``jax.vjp`` (the stages' states recomputed from the recorded ``y_k``), no
+    step-size controller, no checkpoint recursion. Slosh tow design (235 steps, 301
+    saves; docs/performance.md): the merit's gradient 5.3x the forward evaluation against
+    7.4x with ``RecursiveCheckpointAdjoint``, first call 20 s against 45 s; the rest is
+    the field's ``jax.vjp``, which XLA runs ~70x slower than the field itself.
     """
 
 

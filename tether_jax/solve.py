@@ -96,9 +96,9 @@ def integrate(
         progress: show a progress meter: diffrax's tqdm bar on stderr when tqdm is
             installed (the ``studies`` extra), else its text meter on stdout.
         adjoint: diffrax adjoint; default ``RecursiveCheckpointAdjoint``; or
-            :class:`ReplayAdjoint` (reverse mode by replaying the accepted steps: about
-            half the cost and a fraction of the compile time, ``dopri8`` with the default
-            ``SaveAt(ts=ts)`` only, no forward mode; see its docstring).
+            :class:`ReplayAdjoint` (reverse mode by replaying the accepted steps: 0.7x
+            the time and 0.4x the compile time on the tow design; ``dopri8`` with the
+            default ``SaveAt(ts=ts)`` only, no forward mode; see its docstring).
         event: optional diffrax event that terminates the solve.
         saveat: a ``diffrax.SaveAt`` that replaces the default ``SaveAt(ts=ts)`` (e.g.
             the final state, or per-step values through ``SubSaveAt(steps=True, fn=...)``);
@@ -123,9 +123,9 @@ def integrate(
                          "time).")
     meter = _progress_meter() if progress else dfx.NoProgressMeter()
     if isinstance(adjoint, ReplayAdjoint):
-        if solver not in ("dopri8", "dopri8_unrolled"):
+        if solver != "dopri8":
             raise ValueError("`adjoint=ReplayAdjoint()` replays Dopri8 steps: `solver` must be "
-                             f"'dopri8' or 'dopri8_unrolled', got {solver!r}.")
+                             f"'dopri8', got {solver!r}.")
         if saveat is not None or event is not None or jump_ts is not None or t0 is not None:
             raise ValueError("`adjoint=ReplayAdjoint()` supports the default `SaveAt(ts=ts)` "
                              "only: no `saveat`, `event`, `jump_ts` or `t0`.")
