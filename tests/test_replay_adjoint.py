@@ -56,7 +56,7 @@ def test_replay_matches_checkpointing_and_finite_differences(grads):
     v1, g1 = g_replay(THETA)
     v2, g2 = g_rca(THETA)
     assert float(v1) == pytest.approx(float(v2), rel=1e-14)  # same forward solve
-    np.testing.assert_allclose(g1, g2, rtol=1e-6, atol=1e-9 * float(jnp.max(jnp.abs(g2))))
+    np.testing.assert_allclose(g1, g2, rtol=1e-12)  # both hold the steps constant
     f = jax.jit(lambda th: loss(th, None))
     eps = 1e-5
     fd = np.array([(f(THETA.at[i].add(eps)) - f(THETA.at[i].add(-eps))) / (2 * eps)

@@ -13,8 +13,8 @@ interpolation, 14 stage increments, the 14th ``h_k f(t_{k+1}, y_{k+1})`` -- the 
 next step rescaled by ``h_k / h_{k+1}``), so their cotangents are summed per step before the
 loop. The step sizes are constants: the result is the exact gradient of the discrete map
 with the accepted steps, which differs from the derivative of the adaptive solve (whose
-step sequence also moves with ``theta``) by O(tolerance), like diffrax's
-``RecursiveCheckpointAdjoint`` (which differentiates the controller too, to the same order).
+step sequence also moves with ``theta``) by O(tolerance). diffrax's
+``RecursiveCheckpointAdjoint`` holds the steps constant too: the two agree to rounding.
 
 Memory: the recorded steps, ``(max_steps + 1) x state``; no checkpoints, no recursion.
 """
@@ -46,8 +46,8 @@ class ReplayAdjoint(eqx.Module):
     ``y0``, ``args`` and the arrays of ``vector_field`` when it is a pytree (an equinox
     module or a bound method of one; values it merely closes over are constants). It is
     the exact gradient of the discrete solution with the step sequence held fixed (see
-    :mod:`tether_jax._replay_adjoint`); it agrees with diffrax's
-    ``RecursiveCheckpointAdjoint`` to ~1e-7 relative at rtol 1e-9 (tests/test_replay_adjoint.py).
+    :mod:`tether_jax._replay_adjoint`), the same as diffrax's ``RecursiveCheckpointAdjoint``
+    to rounding (2e-15 relative in tests/test_replay_adjoint.py).
     The save times ``ts`` get no gradient.
 
     Limits: solver ``"dopri8"``; the default ``SaveAt(ts=ts)`` only (no ``saveat``,
