@@ -220,10 +220,10 @@ def _gradient(repeats, reverse):
     fns = {"forward": lambda: _optim.evaluate_design(prob, x),
            "jacobian": lambda: _optim.evaluate_with_jacobian(prob, x),
            "merit_reverse": lambda: merit_vjp(prob, x, w),
-           "merit_replay": lambda: merit_vjp(replay, x, w),
-           "jacobian_replay": lambda: _optim.evaluate_with_jacobian(replay, x)}
+           "merit_replay": lambda: merit_vjp(replay, x, w)}
+    rj = eqx.filter_jit(rev)
+    fns["jacobian_replay"] = lambda: rj(replay, x)  # jacrev: two reverse passes
     if reverse:
-        rj = eqx.filter_jit(rev)
         fns["reverse"] = lambda: rj(prob, x)
     out, times = {}, {k: [] for k in fns}
     for k, fn in fns.items():

@@ -58,8 +58,9 @@ class ReplayAdjoint(eqx.Module):
     Cost per accepted step of the backward pass: 13 evaluations of the vector field and
     13 of its ``jax.vjp`` (the stages' states recomputed from the recorded ``y_k``), no
     step-size controller, no checkpoint recursion. Slosh tow design (235 steps, 301
-    saves; docs/performance.md): the merit's gradient 5.3x the forward evaluation against
-    7.4x with ``RecursiveCheckpointAdjoint``, first call 20 s against 45 s; the rest is
+    saves; docs/performance.md): the merit's gradient 4.8-5.5x the forward evaluation
+    against 6.7-7.7x with ``RecursiveCheckpointAdjoint``, first call 17-31 s against
+    29-53 s (loaded machine); the rest is
     the field's ``jax.vjp``, which XLA runs ~70x slower than the field itself.
     """
 

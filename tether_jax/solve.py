@@ -97,7 +97,7 @@ def integrate(
             installed (the ``studies`` extra), else its text meter on stdout.
         adjoint: diffrax adjoint; default ``RecursiveCheckpointAdjoint``; or
             :class:`ReplayAdjoint` (reverse mode by replaying the accepted steps: 0.7x
-            the time and 0.4x the compile time on the tow design; ``dopri8`` with the
+            the time and 0.4-0.6x the compile time on the tow design; ``dopri8`` with the
             default ``SaveAt(ts=ts)`` only, no forward mode; see its docstring).
         event: optional diffrax event that terminates the solve.
         saveat: a ``diffrax.SaveAt`` that replaces the default ``SaveAt(ts=ts)`` (e.g.
