@@ -60,8 +60,8 @@ class ReplayAdjoint(eqx.Module):
     step-size controller, no checkpoint recursion. Slosh tow design (235 steps, 301
     saves; docs/performance.md): the merit's gradient 4.8-5.5x the forward evaluation
     against 6.7-7.7x with ``RecursiveCheckpointAdjoint``, first call 17-31 s against
-    29-53 s (loaded machine); the rest is
-    the field's ``jax.vjp``, which XLA runs ~70x slower than the field itself.
+    29-53 s (loaded machine); most of the backward pass is the field's ``jax.vjp``,
+    which XLA on CPU runs ~50-70x slower than the field itself.
     """
 
 
