@@ -23,12 +23,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from _common import config_document, jsonable
-from matplotlib.colors import BoundaryNorm, ListedColormap, LogNorm
-from matplotlib.patches import Patch
-from sweep_tow_design_map import _edges
+from matplotlib.colors import LogNorm
+from sweep_tow_design_map import plot_field_grid, plot_map
 from sweep_tow_design_map import classify as planar_classify
 
 import tether_jax  # noqa: F401  (float64)
@@ -56,45 +54,17 @@ def steady_tension(g):
 
 
 def plot(g, region, out: Path, title: str) -> None:
-    F, l1 = g["F"].values, g["l1"].values
-    lstar = g["l1_critical"].values[:, 0]
-    ok = np.isfinite(lstar) & (lstar > 0)
-    fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
-    cmap = ListedColormap(COLOURS)
-    ax.pcolormesh(_edges(l1), _edges(F), region, cmap=cmap,
-                  norm=BoundaryNorm(np.arange(-0.5, len(REGIONS)), cmap.N))
-    ax.plot(lstar[ok], F[ok], "k-", lw=2, label="l1*(F)")
-    ax.set(xscale="log", yscale="log", xlabel="tether length l1 [m]", ylabel="thrust F [N]",
-           title=title)
-    handles = [Patch(color=c, label=r) for c, r in zip(COLOURS, REGIONS, strict=True)]
-    ax.legend(handles=[*handles, ax.lines[0]], loc="lower right", framealpha=0.9)
-    ax.set_xlim(_edges(l1)[0], _edges(l1)[-1])
-    fig.savefig(out / "design_map.png", dpi=130)
-    plt.close(fig)
-
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True, sharex=True,
-                             sharey=True)
+    plot_map(g, region, out, title, REGIONS, COLOURS)
     snap = g["max_tension"].values / steady_tension(g)
-    dist = g["min_tug_debris_distance"].values - l1[None, :]
+    dist = g["min_tug_debris_distance"].values - g["l1"].values[None, :]
     fields = [
         (g["max_abs_attitude"].values, "max |theta + alpha| [rad]", None),
         (g["max_abs_phi"].values, "max |phi| [rad]", LogNorm()),
         (snap, "max tension / steady tension F (m2+m3)/M", LogNorm()),
         (dist, "min tug-debris distance - l1 [m] (taut: ~ x1 + stretch)", None),
     ]
-    for ax, (v, label, norm) in zip(axes.flat, fields, strict=True):
-        m = ax.pcolormesh(_edges(l1), _edges(F), np.where(region == 4, np.nan, v), norm=norm,
-                          cmap="viridis")
-        fig.colorbar(m, ax=ax, label=label)
-        ax.plot(lstar[ok], F[ok], "w--", lw=1.5)
-        ax.set(xscale="log", yscale="log", title=label)
-    for ax in axes[1]:
-        ax.set_xlabel("tether length l1 [m]")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("thrust F [N]")
-    fig.suptitle("spatial tow, elastic tether (grey: failed); white dashed: l1*(F)")
-    fig.savefig(out / "design_fields.png", dpi=110)
-    plt.close(fig)
+    plot_field_grid(g, fields, out, "spatial tow, elastic tether (grey: failed); white "
+                    "dashed: l1*(F)", mask=region == 4, slack_contour=False)
 
 
 def main(argv=None) -> int:

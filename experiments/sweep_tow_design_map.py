@@ -54,64 +54,68 @@ def _edges(x):
     return np.exp(np.concatenate([[2 * lx[0] - mid[0]], mid, [2 * lx[-1] - mid[-1]]]))
 
 
-def plot_map(g, region, out: Path) -> None:
-    F, l1 = g["F"].values, g["l1"].values
-    fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
-    cmap = ListedColormap(COLOURS)
-    ax.pcolormesh(
-        _edges(l1), _edges(F), region, cmap=cmap, norm=BoundaryNorm(np.arange(-0.5, 4), cmap.N)
-    )
+def _critical_line(g):
     lstar = g["l1_critical"].values[:, 0]
     ok = np.isfinite(lstar) & (lstar > 0)
-    ax.plot(lstar[ok], F[ok], "k-", lw=2, label="l1*(F)")
-    ax.set(
-        xscale="log",
-        yscale="log",
-        xlabel="tether length l1 [m]",
-        ylabel="thrust F [N]",
-        title="Slosh tow, Table 1 debris: design regions (3000 s, q0 = (0.1, 0.3, 0))",
-    )
-    handles = [Patch(color=c, label=r) for c, r in zip(COLOURS, REGIONS, strict=True)]
+    return lstar[ok], g["F"].values[ok]
+
+
+def plot_map(g, region, out: Path, title: str = "Slosh tow, Table 1 debris: design regions "
+             "(3000 s, q0 = (0.1, 0.3, 0))", regions=REGIONS, colours=COLOURS) -> None:
+    """``design_map.png``: the ``region`` index of every grid point over ``(l1, F)`` (log
+    axes), with the critical length ``l1*(F)``."""
+    F, l1 = g["F"].values, g["l1"].values
+    fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
+    cmap = ListedColormap(colours)
+    ax.pcolormesh(_edges(l1), _edges(F), region, cmap=cmap,
+                  norm=BoundaryNorm(np.arange(-0.5, len(regions)), cmap.N))
+    ax.plot(*_critical_line(g), "k-", lw=2, label="l1*(F)")
+    ax.set(xscale="log", yscale="log", xlabel="tether length l1 [m]", ylabel="thrust F [N]",
+           title=title)
+    handles = [Patch(color=c, label=r) for c, r in zip(colours, regions, strict=True)]
     ax.legend(handles=[*handles, ax.lines[0]], loc="lower right", framealpha=0.9)
     ax.set_xlim(_edges(l1)[0], _edges(l1)[-1])
     fig.savefig(out / "design_map.png", dpi=130)
     plt.close(fig)
 
 
-def plot_fields(g, out: Path) -> None:
+def plot_field_grid(g, fields, out: Path, suptitle: str, *, mask=None,
+                    slack_contour: bool = True) -> None:
+    """``design_fields.png``: four ``(values, label, norm)`` fields over ``(l1, F)`` (norm
+    ``"two"``: diverging about 0), ``mask`` points blank, ``l1*(F)`` dashed, and the
+    slack boundary (min tension = 0) when ``slack_contour`` and the grid crosses it."""
     F, l1 = g["F"].values, g["l1"].values
-    fig, axes = plt.subplots(
-        2, 2, figsize=(11, 8), constrained_layout=True, sharex=True, sharey=True
-    )
-    fields = [
-        ("max_abs_attitude", "max |theta + alpha| [rad]", None),
-        ("max_abs_alpha", "max |alpha| [rad]", None),
-        ("max_abs_phi", "max |phi| [rad]", LogNorm()),
-        ("min_tension", "min tension [N]", "two"),
-    ]
-    for ax, (k, label, norm) in zip(axes.flat, fields, strict=True):
-        v = g[k].values
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8), constrained_layout=True, sharex=True,
+                             sharey=True)
+    T = g["min_tension"].values
+    for ax, (v, label, norm) in zip(axes.flat, fields, strict=True):
+        cm = "viridis"
         if norm == "two":
             lim = max(abs(np.nanmin(v)), 1e-6)
-            norm = TwoSlopeNorm(0.0, vmin=-lim, vmax=max(np.nanmax(v), 1e-6))
-            cm = "RdBu"
-        else:
-            cm = "viridis"
+            norm, cm = TwoSlopeNorm(0.0, vmin=-lim, vmax=max(np.nanmax(v), 1e-6)), "RdBu"
+        v = v if mask is None else np.where(mask, np.nan, v)
         m = ax.pcolormesh(_edges(l1), _edges(F), v, norm=norm, cmap=cm)
         fig.colorbar(m, ax=ax, label=label)
-        if (g["min_tension"].values <= 0).any() and (g["min_tension"].values > 0).any():
-            ax.contour(l1, F, g["min_tension"].values, levels=[0.0], colors="k", linewidths=1.5)
-        lstar = g["l1_critical"].values[:, 0]
-        ok = np.isfinite(lstar) & (lstar > 0)
-        ax.plot(lstar[ok], F[ok], "w--", lw=1.5)
+        if slack_contour and (T <= 0).any() and (T > 0).any():
+            ax.contour(l1, F, T, levels=[0.0], colors="k", linewidths=1.5)
+        ax.plot(*_critical_line(g), "w--", lw=1.5)
         ax.set(xscale="log", yscale="log", title=label)
     for ax in axes[1]:
         ax.set_xlabel("tether length l1 [m]")
     for ax in axes[:, 0]:
         ax.set_ylabel("thrust F [N]")
-    fig.suptitle("black: slack boundary (min tension = 0); white dashed: l1*(F)")
+    fig.suptitle(suptitle)
     fig.savefig(out / "design_fields.png", dpi=110)
     plt.close(fig)
+
+
+def plot_fields(g, out: Path) -> None:
+    fields = [(g["max_abs_attitude"].values, "max |theta + alpha| [rad]", None),
+              (g["max_abs_alpha"].values, "max |alpha| [rad]", None),
+              (g["max_abs_phi"].values, "max |phi| [rad]", LogNorm()),
+              (g["min_tension"].values, "min tension [N]", "two")]
+    plot_field_grid(g, fields, out, "black: slack boundary (min tension = 0); white dashed: "
+                    "l1*(F)")
 
 
 def main(argv=None) -> int:
