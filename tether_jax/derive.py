@@ -93,7 +93,7 @@ _LINEAR = {
     "broadcast_in_dim", "reshape", "squeeze", "expand_dims", "slice", "concatenate",
     "stack", "unstack", "pad", "transpose", "scatter-add", "gather", "dynamic_slice",
     "dynamic_update_slice", "copy", "copy_p", "reduce_sum", "rev", "select_n",
-    "convert_element_type", "reduce_precision",
+    "convert_element_type", "reduce_precision", "split",
 }
 _CALLS = {"pjit", "jit", "closed_call", "core_call", "remat", "checkpoint"}
 
@@ -136,9 +136,23 @@ def _linear_apply(eqn, vals):
 
 def _dot_general(eqn, a, b):
     (lc, rc), (lb, rb) = eqn.params["dimension_numbers"]
-    if lb or rb:
-        raise NotImplementedError("dot_general with batch dimensions")
-    return np.asarray(np.tensordot(_sym_array(a), _sym_array(b), axes=(lc, rc)), dtype=object)
+    a, b = _sym_array(a), _sym_array(b)
+    if not lb:
+        return np.asarray(np.tensordot(a, b, axes=(lc, rc)), dtype=object)
+    # batch dimensions first (dot_general's output layout: batch, lhs free, rhs free)
+    a = np.moveaxis(a, lb, range(len(lb)))
+    b = np.moveaxis(b, rb, range(len(rb)))
+    lc = [len(lb) + sorted(set(range(a.ndim)) - set(lb)).index(d) for d in lc]
+    rc = [len(rb) + sorted(set(range(b.ndim)) - set(rb)).index(d) for d in rc]
+    nb = len(lb)
+    out = None
+    for idx in np.ndindex(a.shape[:nb]):
+        axes = ([d - nb for d in lc], [d - nb for d in rc])
+        r = np.asarray(np.tensordot(a[idx], b[idx], axes=axes), dtype=object)
+        if out is None:
+            out = np.empty(a.shape[:nb] + r.shape, dtype=object)
+        out[idx] = r
+    return out
 
 
 def _eval_jaxpr(jaxpr, consts, args):

@@ -57,6 +57,7 @@ from jaxtyping import Array, Bool, Float, Int
 
 from .._config import require_x64
 from .._validation import format_range
+from . import _spatial_lean
 from .models import _tidal_f
 from .params import TowParams
 from .thrust import ThrustProfile
@@ -153,6 +154,14 @@ def _fuel_body(phi, chi):
     """Fuel bob from the hinge, body components, per unit length (planar: ``-e(phi)``)."""
     cc = jnp.cos(chi)
     return jnp.stack([-cc * jnp.cos(phi), -cc * jnp.sin(phi), jnp.sin(chi)])
+
+
+def _kkt_solve(K, b, n):
+    """``(x'', lambda)`` from the KKT system ``K (x'', lambda) = b`` (``n`` coordinates):
+    LU with partial pivoting (``M`` alone is singular: a quaternion scaling moved with
+    the attachment offsets leaves every position unchanged)."""
+    sol = jnp.linalg.solve(K, b)
+    return sol[:n], sol[n:]
 
 
 class SpatialTow(eqx.Module):
@@ -352,21 +361,50 @@ class SpatialTow(eqx.Module):
         f = f - jax.grad(self.potential)(x) + self.forces(t, x, xd, mode)
         return M, f
 
-    def accelerations(self, t, x, xd, mode=None):
-        """``(x'', lambda)``: accelerations and constraint multipliers (constraint
-        force ``-C^T lambda``; the last multiplier of the rigid tether is its tension [N])."""
-        M, f = self.equations(t, x, xd, mode)
+    def constraint_terms(self, x, xd):
+        """``(C, gamma)`` of the constraints' acceleration condition ``C x'' = -gamma``.
+
+        ``C = dg/dx``; ``gamma = (d/dt C) x' + 2 a g' + a^2 g``: Baumgarte stabilisation
+        at the rate ``a = BAUMGARTE_RATE``, so that the drift obeys
+        ``g'' + 2 a g' + a^2 g = 0`` (exact motions, where ``g = g' = 0``, are unchanged).
+        """
         C = jax.jacfwd(self.constraints)(x)
         gdot = lambda x_: jax.jvp(self.constraints, (x_,), (xd,))
         (g, gd), (_, gamma) = jax.jvp(gdot, (x,), (xd,))
-        # Baumgarte stabilisation: the drift obeys g'' + 2 a g' + a^2 g = 0 (exact
-        # motions, where g = g' = 0, are unchanged)
         a = BAUMGARTE_RATE
-        gamma = gamma + 2.0 * a * gd + a * a * g
-        n, m = M.shape[0], C.shape[0]
+        return C, gamma + 2.0 * a * gd + a * a * g
+
+    def reference_accelerations(self, t, x, xd, mode=None):
+        """:meth:`accelerations` by autodiff at every call (the reference definition):
+        :meth:`equations`, :meth:`constraint_terms` and one linear solve of the KKT
+        system ``[[M, C^T], [C, 0]] (x'', lambda) = (f, -gamma)``."""
+        M, f = self.equations(t, x, xd, mode)
+        C, gamma = self.constraint_terms(x, xd)
+        m = C.shape[0]
         K = jnp.block([[M, C.T], [C, jnp.zeros((m, m))]])
-        sol = jnp.linalg.solve(K, jnp.concatenate([f, -gamma]))
-        return sol[:n], sol[n:]
+        return _kkt_solve(K, jnp.concatenate([f, -gamma]), M.shape[0])
+
+    def accelerations(self, t, x, xd, mode=None):
+        """``(x'', lambda)``: accelerations and constraint multipliers (constraint
+        force ``-C^T lambda``; the last multiplier of the rigid tether is its tension [N]).
+
+        The rigid and elastic tethers evaluate the lean equations generated from
+        :meth:`reference_accelerations`' definitions (:mod:`tether_jax.tow._spatial_lean`,
+        held to it by a test); the bead tether evaluates the reference.
+        """
+        if self.tether == "beads":
+            return self.reference_accelerations(t, x, xd, mode)
+        fn = getattr(_spatial_lean, f"{self.tether}_{self.gravity}")
+        out = fn(x, xd, self.params, self.line, self._thrust_vector(t, x), self._mode(mode))
+        k = self.n_coords + (3 if self.tether == "rigid" else 2)
+        K = jnp.stack(jnp.broadcast_arrays(*out[: k * k])).reshape(k, k)
+        return _kkt_solve(K, jnp.stack(out[k * k:]), self.n_coords)
+
+    def reference_tension(self, t, x, xd, mode=None) -> Float[Array, ""]:
+        """:meth:`tension` from :meth:`reference_accelerations` (rigid tether)."""
+        if self.tether == "rigid":
+            return self.reference_accelerations(t, x, xd)[1][-1]
+        return self.tension(t, x, xd, mode)
 
     def _mode(self, mode):
         return jnp.ones(self.n_segments) if mode is None else mode
