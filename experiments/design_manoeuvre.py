@@ -123,11 +123,19 @@ def main(argv=None):
                                  "start_objectives": d["start_objectives"], **m,
                                  "restarts": d["restarts"], "grid_confirmed": g["confirmed"],
                                  "grid_best_neighbour": g["best_neighbour_objective"],
-                                 "thrust_profile": prof.as_dict()})
+                                 "x": box.as_dict(d["x"]), "thrust_profile": prof.as_dict()})
         print(f"cap {cap:.1f} s: burn {m['burn_end']:.1f} s, J {m['objective']:.4g}, "
               f"Tmin {m['min_tension']:.3g}, feasible {d['feasible']}, start {d['start']}, "
               f"restarts {len(d['restarts'])}, confirmed {g['confirmed']} "
               f"({time.perf_counter() - t1:.0f} s)", flush=True)
+    # a capped optimum lies in the uncapped problem's feasible set too: when one is lower,
+    # the nominal design is only a local optimum; restart it from those (refine_burn)
+    refined = _refine_nominal(sc, args, box, rep, trade)
+    if refined is not None:
+        trade["nominal_refined"] = refined
+        print(f"nominal refined from {refined['from']}: burn {refined['burn_time']:.1f} s, "
+              f"J {refined['objective']:.4g} (was {rep['optimum']['objective']:.4g}), Tmin "
+              f"{refined['min_tension']:.3g}, confirmed {refined['grid_confirmed']}", flush=True)
     # the nominal optimum against every other design evaluated on the nominal fuel
     others = {e["name"]: e["objective"] for e in rep["shapers"]}
     others |= {f"cap {e['cap']:.1f} s": e["objective"] for e in trade["optimum"]}
@@ -140,6 +148,8 @@ def main(argv=None):
                                   "best_other_objective": others[best_other],
                                   "nominal_is_lowest": rep["optimum"]["objective"]
                                   <= others[best_other]}
+    if refined is not None:
+        trade["nominal_vs_others"]["nominal_refined"] = refined["objective"]
     print("nominal vs others", trade["nominal_vs_others"], flush=True)
     (out / "tradeoff.json").write_text(json.dumps(jsonable(trade), indent=1))
     terms = {e["name"]: decomposition(sc, e) for e in rows}
@@ -152,6 +162,37 @@ def main(argv=None):
     (out / "terms.json").write_text(json.dumps(jsonable(terms), indent=1))
     _figures(out, sc, rows, trade, rep)
     print(f"total {time.perf_counter() - t0:.0f} s")
+
+
+def _refine_nominal(sc, args, box, rep, trade):
+    """The nominal design restarted (:func:`refine_burn`) from every feasible capped
+    optimum lower than it on the nominal problem, with its star grid; ``None`` when none is
+    lower. Re-simulated, with the fresh-member statistics of ``burn.json``."""
+    import jax.random as jr
+
+    J0 = rep["optimum"]["objective"]
+    lower = {f"cap {e['cap']:.1f} s": np.array(list(e["x"].values()))
+             for e in trade["optimum"] if e["feasible"] and e["objective"] < J0}
+    if not lower:
+        return None
+    problem = mn.BurnDesignProblem(sc, args.knots)
+    d0 = {"x": np.array(list(rep["optimum"]["x"].values())), "objective": J0,
+          "multipliers": np.zeros(3), "scale": J0}
+    d = mn.refine_burn(problem, box, d0, restarts=len(lower) + args.restarts,
+                       candidates=lower, polish_iterations=args.polish)
+    prof = problem.profile(jnp.asarray(d["x"]))
+    m = mn.evaluate_profile(sc, prof)
+    out = {"name": "optimum (refined)", "from": sorted(lower), "x": box.as_dict(d["x"]),
+           "burn_time": m["burn_end"], **m, "restarts": d["restarts"],
+           "grid_confirmed": d["grid"]["confirmed"],
+           "grid_best_neighbour": d["grid"]["best_neighbour_objective"],
+           "thrust_profile": prof.as_dict()}
+    if args.robust >= 2:  # the fresh members of burn_report (seed 0)
+        fresh = mn.fuel_fill_sample(args.validation, key=jr.fold_in(jr.key(0), 1))
+        st = mn.sample_statistics(sc, prof, *fresh)
+        out |= {"fresh_sample_mean": st["mean"],
+                "fresh_sample_worst": st["worst"]}
+    return out
 
 
 def decomposition(sc, e) -> dict:
@@ -227,6 +268,10 @@ def _figures(out, sc, rows, trade, rep):
     pts = sorted(trade["optimum"] + [rep["optimum"]], key=lambda e: e["burn_time"])
     ax.plot([e["burn_time"] for e in pts], [e["objective"] for e in pts], "k*-", ms=9,
             label="optimum (burn-time caps)")
+    if "nominal_refined" in trade:
+        e = trade["nominal_refined"]
+        ax.plot(e["burn_time"], e["objective"], "rX", ms=9,
+                label="nominal optimum restarted from the capped ones")
     if "robust" in rep:
         ax.plot(rep["robust"]["burn_time"], rep["robust"]["objective"], "kP", ms=8,
                 label="robust optimum")
