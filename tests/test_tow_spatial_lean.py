@@ -1,15 +1,16 @@
 """The generated lean spatial-tow equations (tether_jax/tow/_spatial_lean.py) against
-their definition (SpatialTow.reference_accelerations: autodiff at every call).
+their definition (SpatialTow.accelerations: autodiff at every call).
 
 - at random out-of-plane states (with rates, off the rigid tether's length for the elastic
-  one, taut and slack, damped) the lean accelerations, multipliers and tension equal the
+  one, taut and slack, damped) the lean accelerations and multipliers (the rigid
+  tether's last one its tension) equal the
   reference to 1e-12 relative, for both tethers, both gravities and both thrust directions
   (every parameter traced: one compile per variant);
 - exact central gravity at Table 1's geometry (30 m tether, orbit radius 7e6 m) loses
   digits to cancellation in both evaluations (the tidal force is a difference of forces
   1e5 times larger): there the bound is 1e-11 (measured 6e-13); elsewhere 1e-12;
 - derivatives with respect to the parameters agree (design differentiates through it);
-- the bead tether evaluates the reference;
+- the bead tether has no lean equations (a clear error);
 - regenerated from the model, the file is unchanged (slow: SymPy, ~2 min).
 """
 
@@ -51,7 +52,7 @@ def _states(model, key, n=6):
 
 @functools.cache
 def _evaluator(tether, gravity, along):
-    """Lean and reference ``(x'', lambda)`` and tension at a batch of states, jitted once
+    """Lean and reference ``(x'', lambda)`` at a batch of states, jitted once
     per variant (the parameters, the line and the mode are traced)."""
 
     @jax.jit
@@ -59,9 +60,7 @@ def _evaluator(tether, gravity, along):
         m = SpatialTow(params, line, tether, gravity, along)
 
         def one(x, xd):
-            lean = m.accelerations(0.0, x, xd, mode)
-            ref = m.reference_accelerations(0.0, x, xd, mode)
-            return lean, ref, m.tension(0.0, x, xd, mode), m.reference_tension(0.0, x, xd, mode)
+            return m.lean_accelerations(0.0, x, xd, mode), m.accelerations(0.0, x, xd, mode)
 
         return jax.vmap(one)(x, xd)
 
@@ -87,16 +86,15 @@ def test_lean_equals_autodiff_reference(variant, geometry, slack):
     m = SpatialTow(params, line, tether, gravity, along)
     x, xd = _states(m, jax.random.key(zlib.crc32(f"{variant}{geometry}".encode())))
     mode = jnp.full(m.n_segments, 0.0 if slack else 1.0)
-    (a, lam), (a_ref, lam_ref), T, T_ref = _evaluator(*variant)(params, line, mode, x, xd)
+    (a, lam), (a_ref, lam_ref) = _evaluator(*variant)(params, line, mode, x, xd)
     tol = 1e-11 if (gravity, geometry) == ("exact", "table1") else 1e-12
     assert _rel(a, a_ref) < tol
     # slack: the internal constraint forces (|q| = 1, |e| = l3) are small against their
     # terms, both evaluations lose digits (measured up to 1.3e-12, 1.8e-11 exact/table1)
     assert _rel(lam, lam_ref) < (100 * tol if slack else tol)
-    if tether == "rigid":  # the multiplier of |d| = l1 (the elastic tension is one law)
-        assert np.all(np.abs(lam[:, -1]) > 0)
-        assert _rel(T, T_ref) < tol
-    np.testing.assert_array_equal(T, T_ref if tether == "elastic" else T)
+    if tether == "rigid":  # the multiplier of |d| = l1: the tension
+        assert np.all(np.abs(lam_ref[:, -1]) > 0)
+        assert _rel(lam[:, -1], lam_ref[:, -1]) < tol
 
 
 def test_lean_parameter_derivatives_match_reference():
@@ -111,9 +109,8 @@ def test_lean_parameter_derivatives_match_reference():
     def out(z, ref):
         m = SpatialTow(LARGE.replace(l1=z[0], F=z[1], m3=z[2]),
                        TetherLine(EA=z[3], tether_damping=300.0), tether, "paper")
-        acc = m.reference_accelerations if ref else m.accelerations
-        ten = m.reference_tension if ref else m.tension
-        return jnp.concatenate([*acc(0.0, x, xd), ten(0.0, x, xd)[None]])
+        acc = m.accelerations if ref else m.lean_accelerations
+        return jnp.concatenate([*acc(0.0, x, xd), m.tension(0.0, x, xd)[None]])
 
     z = jnp.array([LARGE.l1, LARGE.F, LARGE.m3, 1e7])
     dz = jnp.array([3.0, 0.5, 20.0, 1e5])
@@ -122,14 +119,10 @@ def test_lean_parameter_derivatives_match_reference():
     np.testing.assert_allclose(lean, ref, rtol=1e-10, atol=1e-12 * np.max(np.abs(ref)))
 
 
-def test_beads_use_the_reference():
+def test_beads_have_no_lean_equations():
     m = SpatialTow(TABLE1, TetherLine(beads=2), "beads")
-    x, xd = _states(m.__class__(TABLE1, TetherLine(beads=2), "elastic"), jax.random.key(1), n=1)
-    x = jnp.concatenate([x[0], jnp.ones(6)])
-    xd = jnp.concatenate([xd[0], jnp.zeros(6)])
-    lean = jax.make_jaxpr(lambda x, xd: m.accelerations(0.0, x, xd))(x, xd)
-    ref = jax.make_jaxpr(lambda x, xd: m.reference_accelerations(0.0, x, xd))(x, xd)
-    assert str(lean) == str(ref)
+    with pytest.raises(ValueError, match="tether must be 'rigid' or 'elastic'"):
+        m.lean_accelerations(0.0, jnp.ones(16), jnp.zeros(16))
 
 
 @pytest.mark.slow

@@ -16,7 +16,7 @@ common-subexpression elimination; the 12x12 / 13x13 solve stays numeric (LU with
 pivoting, as the reference: ``M`` alone is singular, so an unrolled ``LDL^T`` without
 pivoting fails). Generation takes ~2 min (SymPy's CSE of the exact gravity).
 Nothing is typed twice: change the model and ``tests/test_tow_spatial_lean.py`` fails
-until this is re-run. The bead tether stays on autodiff (its size is a parameter).
+until this is re-run. The bead tether has none (its size is a parameter).
 """
 
 from pathlib import Path
@@ -44,7 +44,7 @@ For each tether ``<t>`` (``rigid``, ``elastic``) and gravity ``<g>`` (``paper``,
 ``exact``): ``<t>_<g>(x, xd, p, line, Fv, mode)`` returns the KKT matrix
 ``[[M, C^T], [C, 0]]`` (row-major, ``k x k`` with ``k = 12`` elastic, ``13`` rigid) and
 the right-hand side ``(f, -gamma)`` of
-:meth:`~tether_jax.tow.spatial.SpatialTow.reference_accelerations`, as one tuple of
+:meth:`~tether_jax.tow.spatial.SpatialTow.accelerations` (autodiff), as one tuple of
 scalars, from the coordinates ``x`` and rates
 ``xd`` (10 scalars each, :class:`~tether_jax.tow.spatial.SpatialTow`'s layout), ``p``
 (:class:`~tether_jax.tow.TowParams`; ``p.F`` unused), ``line``

@@ -9,7 +9,7 @@ For each tether ``<t>`` (``rigid``, ``elastic``) and gravity ``<g>`` (``paper``,
 ``exact``): ``<t>_<g>(x, xd, p, line, Fv, mode)`` returns the KKT matrix
 ``[[M, C^T], [C, 0]]`` (row-major, ``k x k`` with ``k = 12`` elastic, ``13`` rigid) and
 the right-hand side ``(f, -gamma)`` of
-:meth:`~tether_jax.tow.spatial.SpatialTow.reference_accelerations`, as one tuple of
+:meth:`~tether_jax.tow.spatial.SpatialTow.accelerations` (autodiff), as one tuple of
 scalars, from the coordinates ``x`` and rates
 ``xd`` (10 scalars each, :class:`~tether_jax.tow.spatial.SpatialTow`'s layout), ``p``
 (:class:`~tether_jax.tow.TowParams`; ``p.F`` unused), ``line``

@@ -374,37 +374,37 @@ class SpatialTow(eqx.Module):
         a = BAUMGARTE_RATE
         return C, gamma + 2.0 * a * gd + a * a * g
 
-    def reference_accelerations(self, t, x, xd, mode=None):
-        """:meth:`accelerations` by autodiff at every call (the reference definition):
-        :meth:`equations`, :meth:`constraint_terms` and one linear solve of the KKT
-        system ``[[M, C^T], [C, 0]] (x'', lambda) = (f, -gamma)``."""
+    def accelerations(self, t, x, xd, mode=None):
+        """``(x'', lambda)``: accelerations and constraint multipliers (constraint
+        force ``-C^T lambda``; the last multiplier of the rigid tether is its tension [N]).
+
+        By autodiff at every call (the reference definition): :meth:`equations`,
+        :meth:`constraint_terms` and one linear solve of the KKT system
+        ``[[M, C^T], [C, 0]] (x'', lambda) = (f, -gamma)``.
+        """
         M, f = self.equations(t, x, xd, mode)
         C, gamma = self.constraint_terms(x, xd)
         m = C.shape[0]
         K = jnp.block([[M, C.T], [C, jnp.zeros((m, m))]])
         return _kkt_solve(K, jnp.concatenate([f, -gamma]), M.shape[0])
 
-    def accelerations(self, t, x, xd, mode=None):
-        """``(x'', lambda)``: accelerations and constraint multipliers (constraint
-        force ``-C^T lambda``; the last multiplier of the rigid tether is its tension [N]).
+    def lean_accelerations(self, t, x, xd, mode=None):
+        """:meth:`accelerations` from the KKT system generated (SymPy, CSE) from the same
+        definitions (:mod:`tether_jax.tow._spatial_lean`, held to them by a test);
+        rigid and elastic tethers only.
 
-        The rigid and elastic tethers evaluate the lean equations generated from
-        :meth:`reference_accelerations`' definitions (:mod:`tether_jax.tow._spatial_lean`,
-        held to it by a test); the bead tether evaluates the reference.
+        Not the default: measured no faster per evaluation (rigid 17.8 vs 13.4 us,
+        elastic 10.4 vs 11.4 us), and a reverse-mode design program through it compiles
+        2x slower (docs/performance.md, "Spatial tow").
         """
         if self.tether == "beads":
-            return self.reference_accelerations(t, x, xd, mode)
+            raise ValueError("`lean_accelerations`: the bead tether has no generated "
+                             "equations (tether must be 'rigid' or 'elastic').")
         fn = getattr(_spatial_lean, f"{self.tether}_{self.gravity}")
         out = fn(x, xd, self.params, self.line, self._thrust_vector(t, x), self._mode(mode))
         k = self.n_coords + (3 if self.tether == "rigid" else 2)
         K = jnp.stack(jnp.broadcast_arrays(*out[: k * k])).reshape(k, k)
         return _kkt_solve(K, jnp.stack(out[k * k:]), self.n_coords)
-
-    def reference_tension(self, t, x, xd, mode=None) -> Float[Array, ""]:
-        """:meth:`tension` from :meth:`reference_accelerations` (rigid tether)."""
-        if self.tether == "rigid":
-            return self.reference_accelerations(t, x, xd)[1][-1]
-        return self.tension(t, x, xd, mode)
 
     def _mode(self, mode):
         return jnp.ones(self.n_segments) if mode is None else mode
