@@ -64,7 +64,7 @@ from .thrust import ThrustProfile
 
 TETHERS = ("rigid", "elastic", "beads")
 GRAVITIES = ("paper", "exact")
-BAUMGARTE_RATE = 0.02  # [1/s], constraint-drift damping (see SpatialTow.accelerations)
+BAUMGARTE_RATE = 0.02  # [1/s], constraint-drift damping (see SpatialTow.constraint_terms)
 
 _f = lambda default: eqx.field(converter=jnp.asarray, default=default)
 
