@@ -168,8 +168,6 @@ def _refine_nominal(sc, args, box, rep, trade):
     """The nominal design restarted (:func:`refine_burn`) from every feasible capped
     optimum lower than it on the nominal problem, with its star grid; ``None`` when none is
     lower. Re-simulated, with the fresh-member statistics of ``burn.json``."""
-    import jax.random as jr
-
     J0 = rep["optimum"]["objective"]
     lower = {f"cap {e['cap']:.1f} s": np.array(list(e["x"].values()))
              for e in trade["optimum"] if e["feasible"] and e["objective"] < J0}
@@ -187,8 +185,8 @@ def _refine_nominal(sc, args, box, rep, trade):
            "grid_confirmed": d["grid"]["confirmed"],
            "grid_best_neighbour": d["grid"]["best_neighbour_objective"],
            "thrust_profile": prof.as_dict()}
-    if args.robust >= 2:  # the fresh members of burn_report (seed 0)
-        fresh = mn.fuel_fill_sample(args.validation, key=jr.fold_in(jr.key(0), 1))
+    if "fresh_m3" in rep["problem"]:  # burn_report's fresh members
+        fresh = (jnp.asarray(rep["problem"]["fresh_m3"]), jnp.asarray(rep["problem"]["fresh_l3"]))
         st = mn.sample_statistics(sc, prof, *fresh)
         out |= {"fresh_sample_mean": st["mean"],
                 "fresh_sample_worst": st["worst"]}

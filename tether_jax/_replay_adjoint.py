@@ -93,7 +93,7 @@ def _solve(vf, y0, ts, args, cfg, record):
     if record:
         saveat = [saveat, dfx.SubSaveAt(t0=True, steps=True)]
     return dfx.diffeqsolve(
-        dfx.ODETerm(vf), cfg["solver"](), ts[0], ts[-1], cfg["dt0"], y0, args=args,
+        dfx.ODETerm(vf), dfx.Dopri8(), ts[0], ts[-1], cfg["dt0"], y0, args=args,
         saveat=dfx.SaveAt(subs=saveat),
         stepsize_controller=dfx.PIDController(rtol=cfg["rtol"], atol=cfg["atol"]),
         max_steps=cfg["max_steps"], throw=cfg["throw"], progress_meter=cfg["meter"],
@@ -104,7 +104,7 @@ def _solve(vf, y0, ts, args, cfg, record):
 @eqx.filter_custom_vjp
 def replay_solve(vjp_arg, ts, cfg):
     """``diffeqsolve`` of ``(vector_field, y0, args) = vjp_arg`` saved at ``ts``, with the
-    replay adjoint. ``cfg``: solver constructor, tolerances, ``max_steps``, ``dt0``,
+    replay adjoint. ``cfg``: tolerances, ``max_steps``, ``dt0``,
     ``throw``, progress meter (a hashable tuple of pairs). Returns the diffrax solution."""
     vf, y0, args = vjp_arg
     return _solve(vf, y0, ts, args, dict(cfg), record=False)
@@ -118,10 +118,6 @@ def _replay_fwd(perturbed, vjp_arg, ts, cfg):
     (_, T), (ys, Y) = sol.ts, sol.ys
     out = eqx.tree_at(lambda s: (s.ts, s.ys), sol, (sol.ts[0], ys))
     return out, (T, Y, sol.stats["num_accepted_steps"])
-
-
-def _tree_where(pred, a, b):
-    return jax.tree.map(lambda x, y: jnp.where(pred, x, y), a, b)
 
 
 @replay_solve.def_bwd

@@ -129,7 +129,7 @@ def integrate(
         if saveat is not None or event is not None or jump_ts is not None or t0 is not None:
             raise ValueError("`adjoint=ReplayAdjoint()` supports the default `SaveAt(ts=ts)` "
                              "only: no `saveat`, `event`, `jump_ts` or `t0`.")
-        cfg = (("solver", SOLVERS[solver]), ("rtol", rtol), ("atol", atol),
+        cfg = (("rtol", rtol), ("atol", atol),
                ("max_steps", max_steps), ("dt0", dt0), ("throw", throw), ("meter", meter))
         sol = replay_solve((vector_field, y0, args), ts, cfg)
     else:

@@ -958,7 +958,9 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
     fuel (``optimum["robust_optimum_objective"]``; at most ``restarts`` more).
 
     Returns:
-        the JSON-able dict of ``tether-jax optimise tow --manoeuvre burn --json``.
+        the JSON-able dict of ``tether-jax optimise tow --manoeuvre burn --json`` (with
+        ``robust >= 2``, ``problem`` lists the fresh members: ``fresh_m3`` [kg],
+        ``fresh_l3`` [m]).
     """
     import jax.random as jr
 
@@ -1029,5 +1031,8 @@ def burn_report(scenario: BurnScenario, classical: dict, *, knots: int = 4, step
                       "knots": knots, "steps": steps, "polish_iterations": polish_iterations,
                       "restarts": n_restarts, "robust": robust, "seed": seed,
                       "validation_members": validation_members if robust >= 2 else 0}
+    if fresh is not None:
+        rep["problem"] |= {"fresh_m3": [float(v) for v in fresh[0]],
+                           "fresh_l3": [float(v) for v in fresh[1]]}
     rep["simulate_args"] = scenario.simulate_args()
     return rep

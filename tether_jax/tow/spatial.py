@@ -715,14 +715,14 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments):
         ic = jnp.argmax(cross)
         tc = _first_root(tm[jnp.stack([ic, ic + 1, jnp.minimum(ic + 2, tm.shape[0] - 1)])],
                          mon[jnp.stack([ic, ic + 1, jnp.minimum(ic + 2, tm.shape[0] - 1)]), 0])
-        skip = done | rerun  # no record: finished, or a re-run follows
-        tc = jnp.where(jnp.any(cross) & ~skip, tc, jnp.inf)
+        empty = done | rerun  # no record: finished, or a re-run follows
+        tc = jnp.where(jnp.any(cross) & ~empty, tc, jnp.inf)
         taut = mode[-1] > 0.5 if n_seg else jnp.array(True)
         nan = jnp.nan
         rec = (
-            jnp.where(skip, nan, t0), jnp.where(skip, nan, t1), taut & ~skip,
-            jnp.where(skip, nan, Tmax), jnp.where(skip, nan, tTmax),
-            jnp.where(skip, nan, dmin[idd]), jnp.where(skip, nan, tdmin[idd]), tc,
+            jnp.where(empty, nan, t0), jnp.where(empty, nan, t1), taut & ~empty,
+            jnp.where(empty, nan, Tmax), jnp.where(empty, nan, tTmax),
+            jnp.where(empty, nan, dmin[idd]), jnp.where(empty, nan, tdmin[idd]), tc,
         )
         finished = done | (t1 >= t_end) | ~ok
         nsteps = nsteps + jnp.where(done, 0, sol.stats["num_steps"])
