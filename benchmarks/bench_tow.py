@@ -5,7 +5,8 @@ never at equal nominal tolerance: each integrator runs a ladder of tolerances an
 each target error, the cheapest setting whose final error is <= the target is reported.
 
     python benchmarks/bench_tow.py [--json] [--batch 1024] [--target 5e-11]
-        [--targets 1e-6 1e-8] [--repeats 5] [--cpu-devices N] [--no-heyoka] [--no-scipy]
+        [--targets 1e-6 1e-8] [--repeats 5] [--cpu-devices N] [--cpu-threads N] [--no-heyoka]
+        [--no-scipy]
         [--single-solver dopri8_unrolled] [--no-gradient] [--gradient-reverse]
         [--gradient-only]
 
@@ -262,6 +263,9 @@ def main(argv=None):
     ap.add_argument("--model", default="paper")
     ap.add_argument("--cpu-devices", type=int, default=os.cpu_count(),
                     help="XLA host devices to shard the batch over (default: one per core)")
+    ap.add_argument("--cpu-threads", type=int, default=0,
+                    help="threads of JAX's CPU runtime (tether_jax.set_cpu_threads; default: "
+                    "XLA's, one per core)")
     ap.add_argument("--batch-layout", choices=("scalars", "array"), default="scalars",
                     help="solver state of the vmapped solve (tow.simulate's batched=)")
     ap.add_argument("--heyoka-threads", type=int, default=os.cpu_count())
@@ -281,6 +285,9 @@ def main(argv=None):
     if a.cpu_devices:
         jax.config.update("jax_num_cpu_devices", a.cpu_devices)
     import tether_jax as tj
+
+    if a.cpu_threads:
+        tj.set_cpu_threads(a.cpu_threads)
     from tether_jax.tow import TowParams, _lean
 
     if a.gradient_only:

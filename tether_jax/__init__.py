@@ -16,6 +16,7 @@ import importlib
 
 from . import _config as _config  # float64 policy: must run before anything is traced
 from ._config import require_x64 as require_x64
+from ._config import set_cpu_threads as set_cpu_threads
 from .solve import ODESolution as ODESolution
 from .solve import integrate as integrate
 

@@ -1,4 +1,5 @@
-"""float64 policy (stated once, here and in README).
+"""Process-wide settings: the float64 policy (stated once, here and in README) and the
+threads of the CPU runtime (:func:`set_cpu_threads`).
 
 tether_jax turns on ``jax_enable_x64`` when it is imported: orbits are 7e6 m and tethers
 need millimetres, so float32 is never silently used. A user who really wants to keep
@@ -22,3 +23,43 @@ def require_x64() -> None:
             "tether_jax needs float64: unset TETHER_JAX_NO_X64 or call "
             "jax.config.update('jax_enable_x64', True) before using it."
         )
+
+
+def set_cpu_threads(threads: int) -> None:
+    """Create JAX's CPU runtime with ``threads`` worker threads (before any JAX computation).
+
+    XLA on CPU runs the independent operations of one compiled program concurrently on a
+    thread pool with one thread per core. For the small scalar programs of an ODE solve
+    (microsecond kernels in a loop), handing work between threads costs more than it
+    saves: on 2 cores the tow design's forward-mode Jacobian ran in 41 ms with one thread
+    against 75-80 ms with two, its replay gradient in 18 against 21-23 ms, and a single
+    trajectory 10-40 % faster; a vmapped batch sharded over two XLA host devices ran 20-35 %
+    slower and large programs compiled up to 1.5x slower (docs/performance.md). Linux only.
+
+    The pool is sized from the CPU affinity when the runtime starts: this restricts the
+    calling thread to the first ``threads`` cores of its affinity while JAX starts its CPU
+    backend, then restores it.
+
+    Args:
+        threads: 1 up to the number of cores this process may use.
+
+    Raises:
+        RuntimeError: JAX's backends are already initialised (call this first), or no
+            ``os.sched_setaffinity`` (not Linux).
+        ValueError: ``threads`` out of range.
+    """
+    if not hasattr(os, "sched_setaffinity"):
+        raise RuntimeError("set_cpu_threads needs os.sched_setaffinity (Linux).")
+    cores = sorted(os.sched_getaffinity(0))
+    if not isinstance(threads, int) or not 1 <= threads <= len(cores):
+        raise ValueError(f"`threads` must be an int in [1, {len(cores)}], got {threads!r}.")
+    from jax._src import xla_bridge
+
+    if xla_bridge.backends_are_initialized():
+        raise RuntimeError("set_cpu_threads must be called before JAX's first computation "
+                           "(its backends are already initialised).")
+    os.sched_setaffinity(0, cores[:threads])
+    try:
+        jax.devices("cpu")
+    finally:
+        os.sched_setaffinity(0, cores)
