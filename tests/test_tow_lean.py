@@ -8,8 +8,7 @@
   forces 1e5 times larger): there the lean equations are compared with themselves in
   50-digit arithmetic and must be at least as accurate as the reference;
 - derivatives with respect to the parameters agree too (design and sweeps differentiate
-  and vmap through the lean path), and reverse mode is the transpose of forward mode
-  (the accelerations carry their own derivative rule);
+  and vmap through the lean path);
 - ``simulate``'s state layouts (one array; a tuple of scalars when ``batched``) give the
   trajectories of the plain ``(q, qd)`` solve.
 """
@@ -140,29 +139,6 @@ def test_lean_parameter_derivatives_match_reference(name):
     d = jax.jit(lambda x, ref: jax.jvp(lambda x: out(x, ref), (x,), (dx,))[1], static_argnums=1)
     lean, ref = np.asarray(d(x, False)), np.asarray(d(x, True))
     np.testing.assert_allclose(lean, ref, rtol=1e-10, atol=1e-12 * np.max(np.abs(ref)))
-
-
-@pytest.mark.parametrize("name", MODEL_NAMES)
-def test_lean_reverse_mode_is_the_transpose_of_forward_mode(name):
-    """The lean accelerations carry their own derivative rule (M qdd = f differentiated:
-    the jvp of the generated M and f, then the LDL^T solve); reverse mode transposes it:
-    <w, J v> = <J^T w, v> in the state and the parameters (l1, F, m3)."""
-    cls = MODELS[name]
-    params = TowParams(**LARGE)
-    q, qd = _states(cls, params, jax.random.key(5), n=1)
-    x = (q[0], qd[0], jnp.array([LARGE["l1"], LARGE["F"], LARGE["m3"]]))
-
-    def acc(q, qd, p):
-        return cls(params.replace(l1=p[0], F=p[1], m3=p[2])).accelerations(q, qd)
-
-    kv, kw = jax.random.split(jax.random.key(6))
-    v = tuple(jax.random.normal(k, a.shape) * s for k, a, s in
-              zip(jax.random.split(kv, 3), x, (1.0, 0.01, jnp.array([3.0, 0.5, 20.0]))))
-    w = jax.random.normal(kw, x[0].shape)
-    jv = jax.jit(lambda x, v: jax.jvp(acc, x, v)[1])(x, v)
-    jtw = jax.jit(lambda x, w: jax.vjp(acc, *x)[1](w))(x, w)
-    lhs, rhs = float(w @ jv), sum(float(a @ b) for a, b in zip(jtw, v))
-    assert abs(lhs - rhs) <= 1e-12 * (abs(lhs) + float(jnp.max(jnp.abs(jv))))
 
 
 def test_mark_hook_keeps_values():

@@ -161,7 +161,7 @@ def _replay_bwd(residuals, grad_obj, perturbed, vjp_arg, ts, cfg):
 
         def fwd_stage(i, c):
             ks, zs = c
-            zi = zk + jnp.sum(A[i][:, None] * ks, axis=0)  # not a dot: XLA fuses this
+            zi = zk + A[i] @ ks
             return ks.at[i].set(hk * field(tk + C[i] * hk, zi, p0)), zs.at[i].set(zi)
 
         shape = (_STAGES, zk.size)

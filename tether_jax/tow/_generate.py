@@ -35,16 +35,11 @@ file is what the generator writes and that it agrees with the autodiff reference
 
 For each model ``<m>`` (``paper``, ``exact``, ``orbit``):
 
-- ``<m>_mass_force(q, qd, p, mark=None)``: the mass matrix ``M`` (its upper triangle, row
-  by row) and the generalised force ``f`` of Lagrange's equations ``M qdd = f``, one
-  tuple of scalars, from the coordinates ``q`` and rates ``qd`` (sequences of scalars,
+- ``<m>_accelerations(q, qd, p, mark=None)``: the generalised accelerations ``qdd`` (a
+  tuple of scalars) from the coordinates ``q`` and rates ``qd`` (sequences of scalars,
   the model's coordinates) and ``p`` (a :class:`~tether_jax.tow.TowParams`, every field
   a runtime input); ``mark``, an identity-valued function applied to the shared
   subexpressions (a fusion barrier for vmapped solves, see ``tow.simulate``);
-- ``<m>_solve(m, f)``: ``M^-1 f`` by an unrolled ``LDL^T`` (``m`` the upper triangle);
-- ``<m>_accelerations(q, qd, p, mark=None)``: the generalised accelerations ``qdd`` (a
-  tuple of scalars), ``<m>_solve`` of ``<m>_mass_force`` (the tow models differentiate
-  them by their own rule, ``tether_jax.tow.models._lean_accelerations``);
 - ``<m>_tension(q, qd, qdd, p)``: the tether tension [N], a 1-tuple.
 
 ``COUNTS``: arithmetic operations and sines/cosines per call (SymPy's count).
@@ -82,30 +77,17 @@ def _model_functions(name: str, cls) -> tuple[str, dict]:
     block += list(zip(fs, f))
     steps, x = derive.ldl_solve(Ms, fs)
     args = [("q", q, False), ("qd", v, False), ("p", P, True)]
-    k = n * (n + 1) // 2
-    src_mf, c_mf = derive.emit_function(
-        f"{name}_mass_force", args,
-        f"Mass matrix (upper triangle, row by row: {k} scalars) and generalised force "
-        f"({n}) of the ``{name}`` model, one tuple.",
-        block, (), [s for s, _ in block], mark_shared=MARK_SHARED)
-    src_s, c_s = derive.emit_function(
-        f"{name}_solve", [("m", [s for s, _ in block[:k]], False), ("f", fs, False)],
-        f"``M^-1 f`` of ``{name}_mass_force``'s ``M`` (upper triangle) and ``f`` (unrolled "
-        "``LDL^T``).", (), steps, x)
-    src_a = (f"def {name}_accelerations(q, qd, p, mark=None):\n"
-             f'    """Generalised accelerations of the ``{name}`` model (tuple of {n} scalars): '
-             f'``{name}_solve`` of ``{name}_mass_force``."""\n'
-             f"    mf = {name}_mass_force(q, qd, p, mark)\n"
-             f"    return {name}_solve(mf[:{k}], mf[{k}:])\n")
-    c_a = {key: c_mf[key] + c_s[key] for key in c_mf}
+    src_a, c_a = derive.emit_function(
+        f"{name}_accelerations", args,
+        f"Generalised accelerations of the ``{name}`` model (tuple of {n} scalars).",
+        block, steps, x, mark_shared=MARK_SHARED)
     T = -derive.constraint_force(L, Q[-1], q, v, a, ql, vl).xreplace(hold)
     Ts = sp.Symbol("_tension")
     src_t, c_t = derive.emit_function(
         f"{name}_tension", [("q", q, False), ("qd", v, False), ("qdd", a, False),
                             ("p", P, True)],
         f"Tether tension [N] of the ``{name}`` model (1-tuple).", [(Ts, T)], (), [Ts])
-    return ("\n\n".join([src_mf, src_s, src_a, src_t]),
-            {"accelerations": c_a, "tension": c_t})
+    return src_a + "\n\n" + src_t, {"accelerations": c_a, "tension": c_t}
 
 
 def source() -> str:

@@ -6,16 +6,11 @@ file is what the generator writes and that it agrees with the autodiff reference
 
 For each model ``<m>`` (``paper``, ``exact``, ``orbit``):
 
-- ``<m>_mass_force(q, qd, p, mark=None)``: the mass matrix ``M`` (its upper triangle, row
-  by row) and the generalised force ``f`` of Lagrange's equations ``M qdd = f``, one
-  tuple of scalars, from the coordinates ``q`` and rates ``qd`` (sequences of scalars,
+- ``<m>_accelerations(q, qd, p, mark=None)``: the generalised accelerations ``qdd`` (a
+  tuple of scalars) from the coordinates ``q`` and rates ``qd`` (sequences of scalars,
   the model's coordinates) and ``p`` (a :class:`~tether_jax.tow.TowParams`, every field
   a runtime input); ``mark``, an identity-valued function applied to the shared
   subexpressions (a fusion barrier for vmapped solves, see ``tow.simulate``);
-- ``<m>_solve(m, f)``: ``M^-1 f`` by an unrolled ``LDL^T`` (``m`` the upper triangle);
-- ``<m>_accelerations(q, qd, p, mark=None)``: the generalised accelerations ``qdd`` (a
-  tuple of scalars), ``<m>_solve`` of ``<m>_mass_force`` (the tow models differentiate
-  them by their own rule, ``tether_jax.tow.models._lean_accelerations``);
 - ``<m>_tension(q, qd, qdd, p)``: the tether tension [N], a 1-tuple.
 
 ``COUNTS``: arithmetic operations and sines/cosines per call (SymPy's count).
@@ -24,8 +19,8 @@ For each model ``<m>`` (``paper``, ``exact``, ``orbit``):
 
 import jax.numpy as jnp
 
-def paper_mass_force(q, qd, p, mark=None):
-    """Mass matrix (upper triangle, row by row: 6 scalars) and generalised force (3) of the ``paper`` model, one tuple."""
+def paper_accelerations(q, qd, p, mark=None):
+    """Generalised accelerations of the ``paper`` model (tuple of 3 scalars)."""
     q0, q1, q2, = q
     v0, v1, v2, = qd
     m1 = p.m1
@@ -224,13 +219,6 @@ def paper_mass_force(q, qd, p, mark=None):
     _f0 = mark(-F*_c89 - _c151*(_c141*_c68 + _c142*_c72 - _c150 - _c27*(_c143*_c21*_c88 - _c144*_c40 - _c149) - _c74*(_c122*_c144 + _c145*_c146 + _c147)) + _c26*m2*(_c107*_c96 - _c111*_c118) + _c85*mu*(_c27*(_c138*_c40 + _c34*_c61) + m1*(_c130*_c89 - _c139*_c42) + m3*(-_c68*_c78 + 2*_c72*(-_c124 - _c32))) - _c87 + m1*(-_c123*_c127 + _c128*_c131) + m3*(_c132*_c135 + _c136*_c137) - v0*(_c27*(-_c111*_c40 - _c156 + _c34*_c96) + m1*(-_c123*_c89 + _c127*_c157 - _c128*_c42 - _c158) + m3*(_c132*_c68 + _c136*_c72 + _c159)) - v1*(_c27*(-_c154 - _c155 + _c160*_c40 + _c162*_c34) + m1*(_c163*_c89 + _c164*_c42 + _c165) + m3*(_c159 + _c167*_c68 + _c168*_c72)))
     _f1 = mark(-F*_c80 - _c151*(_c141*_c77 + _c142*_c78 - _c150 - _c27*(_c107*_c21 - _c144*_c61 + _c146*_c56 - _c148) - _c74*(_c144*_c82 + _c146*_c81 + _c147)) + _c26*m2*(_c107*_c162 + _c118*_c160) + _c85*mu*(_c27*_c61*(3*_c51 + _c55 + 2*_c97) + _c78*m3*(-_c169 - 3*_c31 + 3*_c4*x3 + _c62) - _c82*m1*(_c169 - 3*_c49 - 3*_c5 - _c79)) - _c87 + m1*(_c127*_c163 - _c131*_c164) + m3*(_c135*_c167 + _c137*_c168) - v0*(-_c27*(_c111*_c61 + _c156 + _c57*_c96) + m1*(-_c123*_c80 + _c128*_c130 + _c165) + m3*(_c132*_c77 + _c136*_c78 + _c159)) - v1*(_c27*(-_c107*_c171 + _c118*_c57 + _c160*_c61 - _c162*_c57) + m1*(_c127*(-_c170*_c28 + _c59) - _c130*_c164 - _c131*_c80 + _c163*_c80) + m3*(_c135*(-_c152 - _c171*_c28) + _c137*_c77 + _c167*_c77 + _c168*_c78)))
     _f2 = mark(_c75*(-F*_c28*_c30 + _c135*_c141 + _c137*_c142 + _c143*_c149*_c27 + _c143*_c74*(_c127*_c21 - _c131*_c52) + _c86*(2*_c134*_c140 - _c166*_c52*_c73 + _c27*(_c138*_c45 - _c30*_c61) + _c74*(_c130*_c30 - _c139*_c45)) - v0*(-_c132*_c71 + _c136*_c45*_c73 - _c150 - _c27*(-_c149 - _c21*(_c172 + _c88*_c90) + _c52*_c96) - _c74*(_c147 - _c21*(_c145*_c90 + _c172*_c28 - _c99) + _c52*(-_c114 - _c122*_c90 + _c28*_c95))) - v1*(-_c150 - _c167*_c71 + _c168*_c45*_c73 - _c27*(-_c149 + _c162*_c52 - _c21*(_c106 + _c56*_c90)) - _c74*(_c147 - _c163*_c52 + _c164*_c21)) - v2*(-_c141*_c53*_c70 + _c142*_c45*_c73*l3 - _c147*_c74 + _c149*_c27 - _c150)))
-    return (_m00, _m01, _m02, _m11, _m12, _m22, _f0, _f1, _f2,)
-
-
-def paper_solve(m, f):
-    """``M^-1 f`` of ``paper_mass_force``'s ``M`` (upper triangle) and ``f`` (unrolled ``LDL^T``)."""
-    _m00, _m01, _m02, _m11, _m12, _m22, = m
-    _f0, _f1, _f2, = f
     _d0 = _m00
     _di0 = (1 / (_d0))
     _l10 = _di0*_m01
@@ -247,12 +235,6 @@ def paper_solve(m, f):
     _x1 = _di1*_z1 - _l21*_x2
     _x0 = _di0*_z0 - _l10*_x1 - _l20*_x2
     return (_x0, _x1, _x2,)
-
-
-def paper_accelerations(q, qd, p, mark=None):
-    """Generalised accelerations of the ``paper`` model (tuple of 3 scalars): ``paper_solve`` of ``paper_mass_force``."""
-    mf = paper_mass_force(q, qd, p, mark)
-    return paper_solve(mf[:6], mf[6:])
 
 
 def paper_tension(q, qd, qdd, p):
@@ -383,8 +365,8 @@ def paper_tension(q, qd, qdd, p):
     return (_tension,)
 
 
-def exact_mass_force(q, qd, p, mark=None):
-    """Mass matrix (upper triangle, row by row: 6 scalars) and generalised force (3) of the ``exact`` model, one tuple."""
+def exact_accelerations(q, qd, p, mark=None):
+    """Generalised accelerations of the ``exact`` model (tuple of 3 scalars)."""
     q0, q1, q2, = q
     v0, v1, v2, = qd
     m1 = p.m1
@@ -621,13 +603,6 @@ def exact_mass_force(q, qd, p, mark=None):
     _f0 = mark(-F*_c87 + (3/2)*_c144*_c146*_c150*_c29*mu - _c155*(-_c146*_c152*_c27*_c62 + _c146*_c153*_c29 + _c151 + _c18*_c86 - _c4*_c42 + _c4*_c65) - _c167*(_c157*_c69 + _c158*_c73 - _c166 - _c28*(_c159*_c22*_c85 - _c160*_c41 - _c165) - _c75*(_c121*_c160 + _c161*_c162 + _c163)) - _c187*(_c173*(_c172*(-_c145*_c168 + _c168*_c29*_c41*_c96 - _c41) + _c41) + m1*(_c180*(_c121*_c174 + _c121 + _c161*_c168*_c82) - _c38 + _c42) + m3*(_c132 + _c186*(_c120 + _c133*_c181 + _c183*(_c55 + _c86) + _c19 - _c23))) + _c27*m2*(_c105*_c94 - _c109*_c116) + m1*(-_c122*_c127 + _c128*_c131) + m3*(_c134*_c137 + _c138*_c139) - v0*(_c28*(-_c109*_c41 - _c192 + _c35*_c94) + m1*(-_c122*_c87 + _c127*_c193 - _c128*_c43 - _c194) + m3*(_c134*_c69 + _c138*_c73 + _c195)) - v1*(_c28*(-_c190 - _c191 + _c196*_c41 + _c198*_c35) + m1*(_c199*_c87 + _c200*_c43 + _c201) + m3*(_c195 + _c202*_c69 + _c203*_c73)))
     _f1 = mark(-F*_c80 + (3/2)*_c144*_c150*_c205*_c29*_c62*mu - _c155*(-_c141*_c152*_c205 + _c151 + _c153*_c205*_c65 + _c18*_c204) - _c167*(_c157*_c78 + _c158*_c79 - _c166 - _c28*(_c105*_c22 - _c160*_c62 + _c162*_c57 - _c164) - _c75*(_c160*_c82 + _c162*_c81 + _c163)) - _c187*(_c182*m3*(_c186*(_c168*(_c204 + _c55) + _c181 + 1) - 1) + _c65*m2*(_c172*(-_c168*_c204 + _c168*_c29*_c96 - 1) + 1) + _c82*m1*(_c180*(_c168*_c81 + _c174 + 1) - 1)) + _c27*m2*(_c105*_c198 + _c116*_c196) + m1*(_c127*_c199 - _c131*_c200) + m3*(_c137*_c202 + _c139*_c203) - v0*(-_c28*(_c109*_c62 + _c192 + _c58*_c94) + m1*(-_c122*_c80 + _c128*_c130 + _c201) + m3*(_c134*_c78 + _c138*_c79 + _c195)) - v1*(_c28*(-_c105*_c207 + _c116*_c58 + _c196*_c62 - _c198*_c58) + m1*(_c127*(-_c206*_c29 + _c60) - _c130*_c200 - _c131*_c80 + _c199*_c80) + m3*(_c137*(-_c188 - _c207*_c29) + _c139*_c78 + _c202*_c78 + _c203*_c79)))
     _f2 = mark(_c76*(-F*_c29*_c31 + _c137*_c157 + _c139*_c158 - 3/2*_c150*_c154*_c208*_c29 - _c155*_c29*(_c147*_c18*_c208*_c29*_c62 - _c153*_c208 - _c18*_c53 + _c22*_c4) + _c159*_c165*_c27*m2 + _c159*_c29*m1*(_c127*_c22 - _c131*_c53) + _c170*mu*(_c156 - _c173*(_c172*(_c168*_c29*_c31*_c62 + _c168*_c29*_c46*_c96 - _c46) + _c46) - _c186*(_c156*_c181 + _c156 + _c183*_c53*_c74) + _c75*(-_c46 + (_c130*_c168*_c31 + _c174*_c46 + _c46)*jnp.exp(-1/2*jnp.log1p(_c168*(_c168*_c209 + _c179)))/(_c170*_c209 + _c177))) - v0*(-_c134*_c72 + _c138*_c46*_c74 - _c166 - _c28*(-_c165 - _c22*(_c210 + _c85*_c88) + _c53*_c94) - _c75*(_c163 - _c22*(_c161*_c88 + _c210*_c29 - _c97) + _c53*(-_c112 - _c121*_c88 + _c29*_c93))) - v1*(-_c166 - _c202*_c72 + _c203*_c46*_c74 - _c28*(-_c165 + _c198*_c53 - _c22*(_c104 + _c57*_c88)) - _c75*(_c163 - _c199*_c53 + _c200*_c22)) - v2*(-_c157*_c54*_c71 + _c158*_c46*_c74*l3 - _c163*_c75 + _c165*_c28 - _c166)))
-    return (_m00, _m01, _m02, _m11, _m12, _m22, _f0, _f1, _f2,)
-
-
-def exact_solve(m, f):
-    """``M^-1 f`` of ``exact_mass_force``'s ``M`` (upper triangle) and ``f`` (unrolled ``LDL^T``)."""
-    _m00, _m01, _m02, _m11, _m12, _m22, = m
-    _f0, _f1, _f2, = f
     _d0 = _m00
     _di0 = (1 / (_d0))
     _l10 = _di0*_m01
@@ -644,12 +619,6 @@ def exact_solve(m, f):
     _x1 = _di1*_z1 - _l21*_x2
     _x0 = _di0*_z0 - _l10*_x1 - _l20*_x2
     return (_x0, _x1, _x2,)
-
-
-def exact_accelerations(q, qd, p, mark=None):
-    """Generalised accelerations of the ``exact`` model (tuple of 3 scalars): ``exact_solve`` of ``exact_mass_force``."""
-    mf = exact_mass_force(q, qd, p, mark)
-    return exact_solve(mf[:6], mf[6:])
 
 
 def exact_tension(q, qd, qdd, p):
@@ -805,8 +774,8 @@ def exact_tension(q, qd, qdd, p):
     return (_tension,)
 
 
-def orbit_mass_force(q, qd, p, mark=None):
-    """Mass matrix (upper triangle, row by row: 15 scalars) and generalised force (5) of the ``orbit`` model, one tuple."""
+def orbit_accelerations(q, qd, p, mark=None):
+    """Generalised accelerations of the ``orbit`` model (tuple of 5 scalars)."""
     q0, q1, q2, q3, q4, = q
     v0, v1, v2, v3, v4, = qd
     m1 = p.m1
@@ -1089,13 +1058,6 @@ def orbit_mass_force(q, qd, p, mark=None):
     _f2 = mark(-F*_c222 - _c106*(_c238*(_c237*(-_c121*_c224 + _c121*_c37*_c39*_c68 - _c68) + _c68) + m1*(_c140*(_c102*_c121*_c228 + _c127*_c195 + _c195) - _c44 + _c72) + m3*(_c146*(_c145*_c209 + _c194 + _c239*(_c20 + _c201) + _c27 - _c30) + _c208)) + (3/2)*_c114*_c115*_c225*_c37*mu - _c120*(_c119*_c225*_c37 + _c201*_c26 - _c225*_c227*_c35*_c48 + _c226 + _c49*_c7 - _c7*_c72) - _c186*(_c150*_c75 + _c179*_c79 - _c184 - _c36*(_c152*_c187*_c29 - _c154*_c68 - _c229) - _c93*(_c153*_c228 + _c154*_c195 + _c172)) + _c35*m2*(_c174*_c193 - _c176*_c223) + m1*(-_c164*_c198 + _c203*_c204) + m3*(_c181*_c210 + _c183*_c211) - v2*(_c36*(_c193*_c66 - _c223*_c68 - _c234) + m1*(_c164*_c235 - _c198*_c202 - _c203*_c73 - _c205) + m3*(_c210*_c75 + _c211*_c79 + _c236)) - v3*(_c36*(_c213*_c66 + _c214*_c68 - _c232 - _c233) + m1*(_c202*_c216 + _c206 + _c217*_c73 + _c240) + m3*(_c219*_c79 + _c220*_c75 + _c236)))
     _f3 = mark(-F*(_c221*_c3 + _c222) - _c106*(_c102*m1*(_c140*(_c101*_c121 + _c127 + 1) - 1) + _c141*m3*(_c146*(_c121*(_c20 + _c241) + _c145 + 1) - 1) + _c49*m2*(_c237*(-_c121*_c241 - _c122 - 1) + 1)) + (3/2)*_c114*_c115*_c242*_c37*_c48*mu - _c120*(-_c108*_c227*_c242 + _c119*_c242*_c49 + _c226 + _c241*_c26) - _c186*(_c150*_c87 - _c185 - _c36*(_c153*_c22 + _c178) - _c93*(_c101*_c153 + _c173)) + _c35*m2*(_c174*_c213 + _c176*_c214) + m1*(_c164*_c216 - _c204*_c217) + m3*(_c181*_c220 + _c183*_c219) - v2*(-_c36*(_c193*_c82 + _c223*_c48 + _c234) + m1*(-_c100*_c198 + _c207 + _c240) + m3*(_c210*_c87 + _c211*_c80 + _c236)) - v3*(_c36*(-_c174*_c244 - _c213*_c82 + _c215) + m1*(_c100*_c216 + _c164*(-_c243*_c37 + _c45) + _c218) + m3*(_c181*(-_c230 - _c244*_c37) + _c183*_c87 + _c219*_c80 + _c220*_c87)))
     _f4 = mark(_c94*(-F*_c37*_c53 + _c105*mu*(-_c146*(_c145*_c149 + _c149 + _c18*_c239*_c90) + _c149 - _c238*(_c237*(_c121*_c37*_c39*_c59 + _c121*_c37*_c48*_c53 - _c59) + _c59) + _c93*(-_c59 + (_c121*_c53*_c92 + _c127*_c59 + _c59)*jnp.exp(_c133)/(_c105*_c128 + _c139))) - _c117*_c245*_c37 - _c120*_c37*(_c110*_c245*_c26*_c37*_c48 - _c119*_c245 - _c18*_c26 + _c29*_c7) + _c150*_c181 + _c152*_c229*_c35*m2 + _c152*_c37*m1*(_c164*_c29 - _c18*_c204) + _c179*_c183 - v2*(-_c184 - _c210*_c99 + _c211*_c59*_c90 - _c36*(_c18*_c193 - _c190*_c29 - _c229) - _c93*(_c172 + _c18*(-_c166 + _c192*_c37 - _c195*v1) - _c29*(-_c155 + _c189*_c37 + _c228*v1))) - v3*(-_c184 + _c219*_c59*_c90 - _c220*_c99 - _c36*(_c18*_c213 - _c229 - _c29*(_c162 + _c22*v1)) - _c93*(_c172 - _c18*_c216 + _c217*_c29)) - v4*(-_c150*_c19*_c89 - _c172*_c93 + _c179*_c59*_c90*l3 - _c184 + _c229*_c36)))
-    return (_m00, _m01, _m02, _m03, _m04, _m11, _m12, _m13, _m14, _m22, _m23, _m24, _m33, _m34, _m44, _f0, _f1, _f2, _f3, _f4,)
-
-
-def orbit_solve(m, f):
-    """``M^-1 f`` of ``orbit_mass_force``'s ``M`` (upper triangle) and ``f`` (unrolled ``LDL^T``)."""
-    _m00, _m01, _m02, _m03, _m04, _m11, _m12, _m13, _m14, _m22, _m23, _m24, _m33, _m34, _m44, = m
-    _f0, _f1, _f2, _f3, _f4, = f
     _d0 = _m00
     _di0 = (1 / (_d0))
     _l10 = _di0*_m01
@@ -1127,12 +1089,6 @@ def orbit_solve(m, f):
     _x1 = _di1*_z1 - _l21*_x2 - _l31*_x3 - _l41*_x4
     _x0 = _di0*_z0 - _l10*_x1 - _l20*_x2 - _l30*_x3 - _l40*_x4
     return (_x0, _x1, _x2, _x3, _x4,)
-
-
-def orbit_accelerations(q, qd, p, mark=None):
-    """Generalised accelerations of the ``orbit`` model (tuple of 5 scalars): ``orbit_solve`` of ``orbit_mass_force``."""
-    mf = orbit_mass_force(q, qd, p, mark)
-    return orbit_solve(mf[:15], mf[15:])
 
 
 def orbit_tension(q, qd, qdd, p):

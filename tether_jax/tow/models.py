@@ -40,7 +40,6 @@ Models:
 """
 
 import abc
-import functools
 from typing import ClassVar
 
 import equinox as eqx
@@ -51,41 +50,6 @@ from jaxtyping import Array, Float
 from .. import lagrangian as lg
 from . import _lean
 from .params import TowParams
-
-
-@functools.partial(jax.custom_jvp, nondiff_argnums=(0,))
-def _lean_accelerations(name: str, q, qd, p: TowParams) -> tuple[Array, ...]:
-    """The generated accelerations of model ``name`` (:mod:`tether_jax.tow._lean`) with
-    their own derivative rule.
-
-    ``M(q, p) qdd = f(q, qd, p)`` gives ``dqdd = M^-1 (df - dM qdd)``: the tangent is the
-    ``jvp`` of the generated mass matrix and force (``<name>_mass_force``) followed by the
-    same ``LDL^T`` solve, and reverse mode transposes it to ``lam = M^-1 qdd_bar`` and the
-    ``vjp`` of ``M`` and ``f`` (with ``-lam qdd^T`` and ``lam``), instead of autodiff through
-    the factorisation. Same derivatives (tests/test_tow_lean.py); XLA compiles the tow
-    design's Jacobian and gradient programs ~30 % faster (docs/performance.md).
-
-    ``q``, ``qd``: sequences (or 1-D arrays) of the model's coordinates [rad] and rates
-    [rad/s]; ``p``: :class:`~tether_jax.tow.TowParams`. Returns a tuple of scalars.
-    """
-    mf = getattr(_lean, f"{name}_mass_force")(q, qd, p)
-    k = len(mf) - len(q)
-    return getattr(_lean, f"{name}_solve")(mf[:k], mf[k:])
-
-
-@_lean_accelerations.defjvp
-def _lean_accelerations_jvp(name, primals, tangents):
-    mass_force = getattr(_lean, f"{name}_mass_force")  # constant entries as floats (tangent 0)
-    mf, dmf = jax.jvp(lambda *a: tuple(jnp.asarray(e, float) for e in mass_force(*a)),
-                      primals, tangents)
-    solve = getattr(_lean, f"{name}_solve")
-    n = len(primals[0])
-    k = len(mf) - n
-    a = solve(mf[:k], mf[k:])
-    upper = [(i, j) for i in range(n) for j in range(i, n)]  # M's entries, row by row
-    dm = {ij: dmf[c] for c, ij in enumerate(upper)} | {ij[::-1]: dmf[c] for c, ij in enumerate(upper)}
-    rhs = tuple(dmf[k + i] - sum(dm[i, j] * a[j] for j in range(n)) for i in range(n))
-    return a, solve(mf[:k], rhs)
 
 
 def _unit(a):
@@ -190,7 +154,7 @@ class AbstractTowModel(eqx.Module):
 
         ``q``, ``qd``: sequences (or 1-D arrays) of the model's coordinates and rates.
         """
-        return _lean_accelerations(self.name, q, qd, self.params)
+        return getattr(_lean, f"{self.name}_accelerations")(q, qd, self.params)
 
     def reference_accelerations(self, q: Array, qd: Array) -> Array:
         """Accelerations by autodiff of the Lagrangian (the reference of the lean ones)."""
