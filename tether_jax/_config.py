@@ -31,10 +31,12 @@ def set_cpu_threads(threads: int) -> None:
     XLA on CPU runs the independent operations of one compiled program concurrently on a
     thread pool with one thread per core. For the small scalar programs of an ODE solve
     (microsecond kernels in a loop), handing work between threads costs more than it
-    saves: on 2 cores the tow design's forward-mode Jacobian ran in 41 ms with one thread
-    against 75-80 ms with two, its replay gradient in 18 against 21-23 ms, and a single
-    trajectory 10-40 % faster; a vmapped batch sharded over two XLA host devices ran 20-35 %
-    slower and large programs compiled up to 1.5x slower (docs/performance.md). Linux only.
+    saves. On 2 cores, one XLA host device, the tow design (``bench_tow.py --gradient-only
+    --cpu-devices 1 [--cpu-threads 1]``, 4 alternating runs each) ran with one thread:
+    forward evaluation 5.0-5.8 against 6.6-6.8 ms, the optimiser's forward-mode Jacobian
+    48-51 against 67-87 ms, the replay gradient 23-24 against 33-38 ms; first calls
+    (compilation) took 1.2-1.5x longer. With several XLA host devices (a sharded batch)
+    one thread serialises them: keep the default there (docs/performance.md). Linux only.
 
     The pool is sized from the CPU affinity when the runtime starts: this restricts the
     calling thread to the first ``threads`` cores of its affinity while JAX starts its CPU
