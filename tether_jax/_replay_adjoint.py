@@ -1,13 +1,15 @@
 """Reverse mode of an adaptive Dopri8 solve by replaying its accepted steps (discrete adjoint).
 
 The forward pass is the ordinary diffrax solve (PID controller, saves at ``ts`` by
-Dopri8's dense interpolation) that also records the accepted steps' ends ``(t_k, y_k)``
-(``SubSaveAt(t0=True, steps=True)``). The backward pass walks those steps from the last to
-the first; each is re-evaluated as a fixed-step Dopri8 step
+Dopri8's dense interpolation) that also records every accepted step's dense information
+(``SaveAt(dense=True)``: ``t_k``, ``y_k``, ``y_{k+1}`` and the stage increments ``k_i``).
+The backward pass walks those steps from the last to the first; each is a fixed-step
+Dopri8 step
 
     (y_k, theta) -> (y_{k+1}, k_1 ... k_13),   k_i = h_k f(t_k + c_i h_k, y_k + sum_j a_ij k_j)
 
-and pulled back with ``jax.vjp``. The saves enter linearly: a save at ``t_j`` inside step
+pulled back with ``jax.vjp`` stage by stage, at the stage states ``y_k + sum_j a_ij k_j``
+formed from the recorded increments (no evaluation of the field is repeated). The saves enter linearly: a save at ``t_j`` inside step
 ``k`` at the fraction ``s_j`` is ``y_k + sum_i b_i(s_j) k_i`` (diffrax's Dopri8
 interpolation, 14 stage increments, the 14th ``h_k f(t_{k+1}, y_{k+1})`` -- the first of the
 next step rescaled by ``h_k / h_{k+1}``), so their cotangents are summed per step before the
@@ -16,7 +18,8 @@ with the accepted steps, which differs from the derivative of the adaptive solve
 step sequence also moves with ``theta``) by O(tolerance). diffrax's
 ``RecursiveCheckpointAdjoint`` holds the steps constant too: the two agree to rounding.
 
-Memory: the recorded steps, ``(max_steps + 1) x state``; no checkpoints, no recursion.
+Memory: the recorded steps, ``max_steps x 16 x state`` (``y_k``, ``y_{k+1}``, 14
+increments); no checkpoints, no recursion.
 """
 
 import diffrax as dfx
@@ -52,11 +55,12 @@ class ReplayAdjoint(eqx.Module):
 
     Limits: solver ``"dopri8"``; the default ``SaveAt(ts=ts)`` only (no ``saveat``,
     ``event``, ``jump_ts`` or ``t0``); no forward mode (``jax.jvp``, ``jacfwd``: a
-    ``TypeError``); ``jit``, ``vmap`` and ``grad`` compatible. It records ``max_steps + 1``
-    states: keep ``max_steps`` near the need. Second derivatives are not supported.
+    ``TypeError``); ``jit``, ``vmap`` and ``grad`` compatible. It records ``16 x max_steps``
+    states (each step's ends and stage increments): keep ``max_steps`` near the need.
+    Second derivatives are not supported.
 
-    Cost per accepted step of the backward pass: 13 evaluations of the vector field and
-    13 of its ``jax.vjp`` (the stages' states recomputed from the recorded ``y_k``), no
+    Cost per accepted step of the backward pass: 13 ``jax.vjp`` of the vector field at the
+    stages' states (formed from the recorded increments), no field evaluation, no
     step-size controller, no checkpoint recursion. Slosh tow design (235 steps, 301
     saves; docs/performance.md): the merit's gradient 4.8-5.5x the forward evaluation
     against 6.7-7.7x with ``RecursiveCheckpointAdjoint``, first call 17-31 s against
@@ -89,12 +93,9 @@ def _save_cotangents(ts, T, n, gys):
 
 
 def _solve(vf, y0, ts, args, cfg, record):
-    saveat = dfx.SubSaveAt(ts=ts)
-    if record:
-        saveat = [saveat, dfx.SubSaveAt(t0=True, steps=True)]
     return dfx.diffeqsolve(
         dfx.ODETerm(vf), dfx.Dopri8(), ts[0], ts[-1], cfg["dt0"], y0, args=args,
-        saveat=dfx.SaveAt(subs=saveat),
+        saveat=dfx.SaveAt(ts=ts, dense=record),
         stepsize_controller=dfx.PIDController(rtol=cfg["rtol"], atol=cfg["atol"]),
         max_steps=cfg["max_steps"], throw=cfg["throw"], progress_meter=cfg["meter"],
         adjoint=dfx.RecursiveCheckpointAdjoint(),
@@ -115,14 +116,15 @@ def _replay_fwd(perturbed, vjp_arg, ts, cfg):
     del perturbed
     vf, y0, args = vjp_arg
     sol = _solve(vf, y0, ts, args, dict(cfg), record=True)
-    (_, T), (ys, Y) = sol.ts, sol.ys
-    out = eqx.tree_at(lambda s: (s.ts, s.ys), sol, (sol.ts[0], ys))
-    return out, (T, Y, sol.stats["num_accepted_steps"])
+    dense = sol.interpolation
+    out = eqx.tree_at(lambda s: s.interpolation, sol, None)
+    infos = (dense.infos["y0"], dense.infos["y1"], dense.infos["k"])
+    return out, (dense.ts, infos, sol.stats["num_accepted_steps"])
 
 
 @replay_solve.def_bwd
 def _replay_bwd(residuals, grad_obj, perturbed, vjp_arg, ts, cfg):
-    T, Y, n = residuals
+    T, (Y0, Y1, K), n = residuals
     vf, y0, args = vjp_arg
     pv, py, pa = perturbed
     diff, static = eqx.partition((vf, args), (pv, pa))
@@ -150,7 +152,6 @@ def _replay_bwd(residuals, grad_obj, perturbed, vjp_arg, ts, cfg):
 
     def body(carry):
         k, zbar_next, pbar = carry
-        zk = ravel_pytree(jax.tree.map(lambda a: a[k], Y))[0]
         hk, tk = h[k], T[k]
         ydense, kbar = group(k)
         # cotangents of the stage derivatives f_i (k_i = h_k f_i); the first also carries the
@@ -159,14 +160,13 @@ def _replay_bwd(residuals, grad_obj, perturbed, vjp_arg, ts, cfg):
         fbar = fbar.at[0].add(h[jnp.maximum(k - 1, 0)] * jnp.where(k > 0, 1.0, 0.0)
                               * group(jnp.maximum(k - 1, 0))[1][_STAGES])
 
-        def fwd_stage(i, c):
-            ks, zs = c
-            zi = zk + A[i] @ ks
-            return ks.at[i].set(hk * field(tk + C[i] * hk, zi, p0)), zs.at[i].set(zi)
-
-        shape = (_STAGES, zk.size)
-        _, zs = jax.lax.fori_loop(0, _STAGES, fwd_stage,
-                                  (jnp.zeros(shape, zk.dtype), jnp.zeros(shape, zk.dtype)))
+        # the stages' states from the recorded step: y_k + sum_j a_ij k_j (at the end,
+        # k = n, the final state; only its first stage is pulled back)
+        j = jnp.minimum(k, n - 1)
+        zk = ravel_pytree(jax.tree.map(lambda a, b: jnp.where(k < n, a[j], b[j]), Y0, Y1))[0]
+        ks = jax.vmap(lambda kk: ravel_pytree(kk)[0])(
+            jax.tree.map(lambda a: a[j, :_STAGES], K))
+        zs = zk[None] + jnp.where(k < n, A, 0.0) @ ks
 
         def rev_stage(j, c):
             i = _STAGES - 1 - j
