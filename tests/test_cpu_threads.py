@@ -38,3 +38,17 @@ def test_runtime_starts_with_one_thread_and_affinity_is_restored():
 def test_out_of_range_threads_are_refused(threads):
     with pytest.raises(ValueError, match="`threads` must be an int in"):
         tj.set_cpu_threads(threads)
+
+
+def test_cli_flag_starts_the_runtime_before_the_command():
+    """``tether-jax --cpu-threads N``: applied before the command modules start JAX (a late
+    call would be refused, exit 2), out-of-range values refused with the parameter named."""
+    cmd = [sys.executable, "-m", "tether_jax", "--cpu-threads", "1", "tow", "frequencies",
+           "--json"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert '"model": "paper"' in r.stdout
+    cmd[4] = "0"
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2
+    assert "--cpu-threads: `threads` must be an int in [1," in r.stderr

@@ -4,6 +4,7 @@ Each command group lives in its own module (``tow``, ``env``, ``deploy`` ...) ex
 ``register(subparsers)``; the handler it sets as ``func`` returns an exit code.
 """
 
+import argparse
 import importlib
 import sys
 
@@ -18,6 +19,12 @@ def build_parser() -> ArgumentParser:
 
     parser = ArgumentParser(prog="tether-jax", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"tether-jax {__version__}")
+    parser.add_argument(
+        "--cpu-threads", type=int, metavar="N",
+        help="start JAX's CPU runtime with N threads (tether_jax.set_cpu_threads; before "
+             "the command: `tether-jax --cpu-threads 1 optimise ...`). One thread suits one "
+             "solve or one design at a time: the design's Jacobian 1.4-1.7x faster on 2 "
+             "cores, compilation 1.2-1.5x slower (docs/performance.md)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     for name in _GROUPS:
         try:
@@ -32,6 +39,19 @@ def build_parser() -> ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``tether-jax`` console script."""
+    # --cpu-threads acts before the command modules are imported: importing them starts
+    # JAX's CPU runtime, whose thread pool is sized when it starts
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--cpu-threads")
+    known, _ = pre.parse_known_args(argv)
+    if known.cpu_threads is not None and known.cpu_threads.lstrip("-").isdigit():
+        from .._config import set_cpu_threads  # (a non-integer: the full parser reports it)
+
+        try:
+            set_cpu_threads(int(known.cpu_threads))
+        except (ValueError, RuntimeError) as e:
+            sys.stderr.write(f"tether-jax: error: --cpu-threads: {e}\n")
+            return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
