@@ -21,10 +21,10 @@ def build_parser() -> ArgumentParser:
     parser.add_argument("--version", action="version", version=f"tether-jax {__version__}")
     parser.add_argument(
         "--cpu-threads", type=int, metavar="N",
-        help="start JAX's CPU runtime with N threads (tether_jax.set_cpu_threads; before "
-             "the command: `tether-jax --cpu-threads 1 optimise ...`). One thread suits one "
-             "solve or one design at a time: the design's Jacobian 1.4-1.7x faster on 2 "
-             "cores, compilation 1.2-1.5x slower (docs/performance.md)")
+        help="start JAX's CPU runtime with N threads (tether_jax.set_cpu_threads), given "
+             "before the command. With one thread on 2 cores the tow design's Jacobian ran "
+             "1.4-1.7x faster and compilation 1.2-1.5x slower (docs/performance.md): worth "
+             "it where running, not compiling, dominates (long optimisations)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     for name in _GROUPS:
         try:
