@@ -404,3 +404,19 @@ def emit_function(
     src = "\n".join(lines) + "\n"
     trig = src.count("jnp.sin(") + src.count("jnp.cos(")
     return src, {"ops": int(ops), "sin_cos": trig}
+
+
+def module_source(header: str, variants: Sequence[tuple[str, Callable[[], tuple[str, dict]]]]) -> str:
+    """The text of a generated module: ``header``, then each variant's functions, then
+    ``COUNTS`` (variant name -> the operation counts of :func:`emit_function`).
+
+    Args:
+        header: the module's docstring and imports, as it starts the file.
+        variants: ``(name, make)`` pairs; ``make()`` returns ``(source, counts)``.
+    """
+    _require_sympy()
+    parts, counts = [], {}
+    for key, make in variants:
+        src, counts[key] = make()
+        parts.append(src)
+    return header + "\n\n".join(parts) + f"\n\nCOUNTS = {counts!r}\n"

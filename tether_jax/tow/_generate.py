@@ -11,6 +11,7 @@ coordinates (``l1`` held at ``p.l1``) give the accelerations, solved by an unrol
 Lagrangian and ``tests/test_tow_lean.py`` fails until this is re-run.
 """
 
+from functools import partial
 from pathlib import Path
 
 import jax
@@ -92,12 +93,8 @@ def _model_functions(name: str, cls) -> tuple[str, dict]:
 
 def source() -> str:
     """The text of :mod:`tether_jax.tow._lean` as the generator writes it now."""
-    derive._require_sympy()
-    parts, counts = [], {}
-    for name, cls in MODELS.items():
-        src, counts[name] = _model_functions(name, cls)
-        parts.append(src)
-    return HEADER + "\n\n".join(parts) + f"\n\nCOUNTS = {counts!r}\n"
+    return derive.module_source(
+        HEADER, [(name, partial(_model_functions, name, cls)) for name, cls in MODELS.items()])
 
 
 def main() -> None:

@@ -19,6 +19,7 @@ Nothing is typed twice: change the model and ``tests/test_tow_spatial_lean.py`` 
 until this is re-run. The bead tether has none (its size is a parameter).
 """
 
+from functools import partial
 from pathlib import Path
 
 import jax
@@ -121,13 +122,8 @@ def _variant(tether: str, gravity: str) -> tuple[str, dict]:
 
 def source() -> str:
     """The text of :mod:`tether_jax.tow._spatial_lean` as the generator writes it now."""
-    derive._require_sympy()
-    parts, counts = [], {}
-    for tether in TETHERS:
-        for gravity in GRAVITIES:
-            src, counts[f"{tether}_{gravity}"] = _variant(tether, gravity)
-            parts.append(src)
-    return HEADER + "\n\n".join(parts) + f"\n\nCOUNTS = {counts!r}\n"
+    return derive.module_source(
+        HEADER, [(f"{t}_{g}", partial(_variant, t, g)) for t in TETHERS for g in GRAVITIES])
 
 
 def main() -> None:
