@@ -40,6 +40,8 @@ Models:
 """
 
 import abc
+import functools
+from collections.abc import Callable
 from typing import ClassVar
 
 import equinox as eqx
@@ -105,6 +107,19 @@ def _quadrupole(p, psi, n, dist):
     return -p.mu / (2.0 * dist**3) * (p.Jx + p.Jy + p.Jz - 3.0 * i_nn)
 
 
+@functools.cache
+def _lean_fn(name: str) -> Callable:
+    """The generated function ``name`` of :mod:`tether_jax.tow._lean` under ``jax.jit``.
+
+    JAX then traces it once per input signature and reuses that trace wherever a program
+    calls it again (diffrax traces the vector field several times per solve; the tension
+    calls the accelerations once more): tracing a tow solve took 0.44-0.47 s instead of
+    0.68-1.05 s (docs/performance.md). XLA inlines the call, so the compiled program
+    computes the same values (bit-identical in that measurement).
+    """
+    return jax.jit(getattr(_lean, name))
+
+
 class AbstractTowModel(eqx.Module):
     """A slosh-tow model: a Lagrangian on extended coordinates ``(..., l1)``.
 
@@ -154,7 +169,7 @@ class AbstractTowModel(eqx.Module):
 
         ``q``, ``qd``: sequences (or 1-D arrays) of the model's coordinates and rates.
         """
-        return getattr(_lean, f"{self.name}_accelerations")(q, qd, self.params)
+        return _lean_fn(f"{self.name}_accelerations")(q, qd, self.params)
 
     def reference_accelerations(self, q: Array, qd: Array) -> Array:
         """Accelerations by autodiff of the Lagrangian (the reference of the lean ones)."""
@@ -190,7 +205,7 @@ class AbstractTowModel(eqx.Module):
         """
         if qdd is None:
             qdd = self.lean_accelerations(q, qd)
-        return getattr(_lean, f"{self.name}_tension")(q, qd, qdd, self.params)[0]
+        return _lean_fn(f"{self.name}_tension")(q, qd, qdd, self.params)[0]
 
     def reference_tension(self, q: Array, qd: Array, qdd: Array | None = None) -> Array:
         """:meth:`tension` by autodiff of ``lagrangian_ext`` (the reference)."""
