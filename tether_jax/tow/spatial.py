@@ -382,11 +382,8 @@ class SpatialTow(eqx.Module):
         :meth:`constraint_terms` and one linear solve of the KKT system
         ``[[M, C^T], [C, 0]] (x'', lambda) = (f, -gamma)``.
         """
-        M, f = self.equations(t, x, xd, mode)
-        C, gamma = self.constraint_terms(x, xd)
-        m = C.shape[0]
-        K = jnp.block([[M, C.T], [C, jnp.zeros((m, m))]])
-        return _kkt_solve(K, jnp.concatenate([f, -gamma]), M.shape[0])
+        return _accelerations(self, jnp.asarray(t, float), jnp.asarray(x, float),
+                              jnp.asarray(xd, float), mode)
 
     def lean_accelerations(self, t, x, xd, mode=None):
         """:meth:`accelerations` from the KKT system generated (SymPy, CSE) from the same
@@ -548,6 +545,20 @@ class SpatialTowResult(eqx.Module):
     num_segments: Int[Array, ""]
     success: Bool[Array, ""]
     num_steps: Int[Array, ""]
+
+
+@eqx.filter_jit
+def _accelerations(model: SpatialTow, t, x, xd, mode):
+    """The body of :meth:`SpatialTow.accelerations`, under ``jit``: JAX traces it once per
+    signature and reuses the trace wherever a program calls it again (a spatial solve
+    does from six places: the segments' fields, the events, the monitor, the tension);
+    the elastic case's trace and lowering took 2.1 s instead of 3.0 s, XLA's compile
+    unchanged (docs/performance.md). XLA inlines the call."""
+    M, f = model.equations(t, x, xd, mode)
+    C, gamma = model.constraint_terms(x, xd)
+    m = C.shape[0]
+    K = jnp.block([[M, C.T], [C, jnp.zeros((m, m))]])
+    return _kkt_solve(K, jnp.concatenate([f, -gamma]), M.shape[0])
 
 
 def _hermite_extreme(ta, tb, fa, fb, da, db, sign):
