@@ -406,7 +406,9 @@ def emit_function(
     return src, {"ops": int(ops), "sin_cos": trig}
 
 
-def module_source(header: str, variants: Sequence[tuple[str, Callable[[], tuple[str, dict]]]]) -> str:
+def module_source(
+    header: str, variants: Sequence[tuple[str, Callable[[], tuple[str, dict]]]]
+) -> str:
     """The text of a generated module: ``header``, then each variant's functions, then
     ``COUNTS`` (variant name -> the operation counts of :func:`emit_function`).
 
