@@ -13,8 +13,9 @@ formed from the recorded increments (no evaluation of the field is repeated). Th
 enter linearly: a save at ``t_j`` inside step ``k`` at the fraction ``s_j`` is
 ``y_k + sum_i b_i(s_j) k_i`` (diffrax's Dopri8 interpolation, 14 stage increments, the
 14th ``h_k f(t_{k+1}, y_{k+1})`` -- the first of the next step rescaled by
-``h_k / h_{k+1}``), so their cotangents are summed per step before the loop. The step sizes are constants: the result is the exact gradient of the discrete map
-with the accepted steps, which differs from the derivative of the adaptive solve (whose
+``h_k / h_{k+1}``), so their cotangents are summed per step before the loop. The step
+sizes are constants: the result is the exact gradient of the discrete map with the
+accepted steps, which differs from the derivative of the adaptive solve (whose
 step sequence also moves with ``theta``) by O(tolerance). diffrax's
 ``RecursiveCheckpointAdjoint`` holds the steps constant too: the two agree to rounding.
 
