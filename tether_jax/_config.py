@@ -1,19 +1,80 @@
-"""Process-wide settings: the float64 policy (stated once, here and in README) and the
-threads of the CPU runtime (:func:`set_cpu_threads`).
+"""Process-wide settings: the float64 policy (stated once, here and in README), XLA's CPU
+loops and the threads of the CPU runtime (:func:`set_cpu_threads`).
 
 tether_jax turns on ``jax_enable_x64`` when it is imported: orbits are 7e6 m and tethers
 need millimetres, so float32 is never silently used. A user who really wants to keep
 JAX's float32 default sets the environment variable ``TETHER_JAX_NO_X64=1`` before the
 import; every public entry point that integrates or solves then raises ``RuntimeError``
 through :func:`require_x64` instead of returning a degraded result.
+
+XLA's CPU loops: an ODE solve is a ``while`` loop of microsecond kernels. Since jaxlib 0.7,
+XLA on CPU runs a loop whose body moves more than a small byte threshold as a sequence of
+separately dispatched kernels (thunks), each costing a fraction of a microsecond; below
+the threshold it compiles the whole loop into one kernel. tether_jax raises that threshold
+(``xla_cpu_small_while_loop_byte_threshold``, an XLA backend option, to 1e9 bytes) when it
+is imported, by adding it to the environment variable ``XLA_FLAGS``, which XLA reads when
+JAX starts its CPU backend at the first computation. On the 2-core machine of
+docs/performance.md it makes one slosh-tow solve 3.5-5x faster (3.99 -> 1.01 ms at 5e-11)
+and the design gradient's forward solve 4.8x. It changes how XLA compiles loops, not the
+equations: the code is compiled differently, so rounding differs and an adaptive solve may
+take a slightly different step sequence (the tow over 1000 s at rtol 1e-11: angles
+within 1.8e-10 rad of XLA's default). It applies to the whole
+process; a value already in ``XLA_FLAGS`` is left alone, and ``TETHER_JAX_KEEP_XLA_LOOPS=1``
+set before the import keeps XLA's default. Imported after JAX's first computation,
+tether_jax cannot change it and warns.
 """
 
 import os
+import warnings
 
 import jax
 
 if os.environ.get("TETHER_JAX_NO_X64", "") != "1":
     jax.config.update("jax_enable_x64", True)
+
+_LOOP_OPTION = "xla_cpu_small_while_loop_byte_threshold"
+_LOOP_BYTES = 1_000_000_000
+
+
+def _xla_flags_with_cpu_loops(flags: str) -> str:
+    """``flags`` (an ``XLA_FLAGS`` value) with :data:`_LOOP_OPTION` added to its backend
+    options (unchanged where the option is already there)."""
+    if _LOOP_OPTION in flags:
+        return flags
+    key = "--xla_backend_extra_options="
+    tokens = flags.split()
+    option = f"{_LOOP_OPTION}={_LOOP_BYTES}"
+    for i, tok in enumerate(tokens):
+        if tok.startswith(key):
+            tokens[i] = f"{tok},{option}" if tok != key else f"{key}{option}"
+            break
+    else:
+        tokens.append(key + option)
+    return " ".join(tokens)
+
+
+def _set_cpu_loops() -> None:
+    if os.environ.get("TETHER_JAX_KEEP_XLA_LOOPS", "") == "1":
+        return
+    flags = os.environ.get("XLA_FLAGS", "")
+    if _LOOP_OPTION in flags:
+        return
+    from jax._src import xla_bridge
+
+    if xla_bridge.backends_are_initialized():
+        warnings.warn(
+            "tether_jax was imported after JAX's first computation, so it could not set "
+            f"XLA's {_LOOP_OPTION}: ODE solves on CPU run 3-5x slower. Import tether_jax "
+            "before computing with JAX (or put "
+            f"--xla_backend_extra_options={_LOOP_OPTION}={_LOOP_BYTES} in XLA_FLAGS).",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return
+    os.environ["XLA_FLAGS"] = _xla_flags_with_cpu_loops(flags)
+
+
+_set_cpu_loops()
 
 
 def require_x64() -> None:
