@@ -168,7 +168,11 @@ def _replay_bwd(residuals, grad_obj, perturbed, vjp_arg, ts, cfg):
         zk = ravel_pytree(jax.tree.map(lambda a, b: jnp.where(k < n, a[j], b[j]), Y0, Y1))[0]
         ks = jax.vmap(lambda kk: ravel_pytree(kk)[0])(
             jax.tree.map(lambda a: a[j, :_STAGES], K))
-        zs = zk[None] + jnp.where(k < n, A, 0.0) @ ks
+        # (the tableau's products written out, not a dot: XLA on CPU sends a dot to a
+        # library call, which keeps this loop out of its one-kernel compilation, _config)
+        live = jnp.where(k < n, 1.0, 0.0)
+        zs = jnp.stack([zk + live * sum(float(a) * ks[j] for j, a in enumerate(row) if a)
+                        if row.any() else zk for row in _A])
 
         def rev_stage(j, c):
             i = _STAGES - 1 - j
