@@ -158,9 +158,36 @@ def _fuel_body(phi, chi):
 
 def _kkt_solve(K, b, n):
     """``(x'', lambda)`` from the KKT system ``K (x'', lambda) = b`` (``n`` coordinates):
-    LU with partial pivoting (``M`` alone is singular: a quaternion scaling moved with
-    the attachment offsets leaves every position unchanged)."""
-    sol = jnp.linalg.solve(K, b)
+    Gaussian elimination with partial pivoting (``M`` alone is singular: a quaternion
+    scaling moved with the attachment offsets leaves every position unchanged).
+
+    In elementwise JAX operations rather than ``jnp.linalg.solve``: LAPACK is a library
+    call, which keeps XLA on CPU from compiling the solver's loops into one kernel
+    (:mod:`tether_jax._config`). Same algorithm as LAPACK's ``getrf``/``getrs``, as
+    accurate (a 12 x 12 KKT system of condition 1.3e8: 5e-14 relative against 4e-14).
+    """
+    m = K.shape[0]
+    idx = jnp.arange(m)
+    rows = idx[:, None]
+
+    def eliminate(j, A):
+        col = jax.lax.dynamic_index_in_dim(A, j, axis=1, keepdims=False)
+        p = jnp.argmax(jnp.where(idx >= j, jnp.abs(col), -1.0))
+        rj = jax.lax.dynamic_index_in_dim(A, j, keepdims=False)
+        rp = jax.lax.dynamic_index_in_dim(A, p, keepdims=False)
+        A = jnp.where(rows == j, rp[None], jnp.where(rows == p, rj[None], A))
+        f = jnp.where(idx > j, jax.lax.dynamic_index_in_dim(A, j, axis=1, keepdims=False)
+                      / rp[j], 0.0)
+        return A - f[:, None] * rp[None]
+
+    def substitute(k, x):
+        i = m - 1 - k
+        r = jax.lax.dynamic_index_in_dim(A, i, keepdims=False)
+        xi = (r[m] - jnp.sum(r[:m] * x)) / jax.lax.dynamic_index_in_dim(r, i, keepdims=False)
+        return jnp.where(idx == i, xi, x)
+
+    A = jax.lax.fori_loop(0, m - 1, eliminate, jnp.concatenate([K, b[:, None]], axis=1))
+    sol = jax.lax.fori_loop(0, m, substitute, jnp.zeros(m, A.dtype))
     return sol[:n], sol[n:]
 
 
@@ -349,8 +376,10 @@ class SpatialTow(eqx.Module):
         vel = lambda x_: jax.jvp(self.positions, (x_,), (xd,))
         (R, Rd), (_, bias) = jax.jvp(vel, (x,), (xd,))
         acc = bias + 2.0 * w0 * _zcross(Rd) + w0 * w0 * _zcross(_zcross(R))
-        M = jnp.einsum("i,ikn,ikm->nm", m, J, J)
-        f = -jnp.einsum("i,ikn,ik->n", m, J, acc)
+        # products and sums, not einsum's dots: see _kkt_solve
+        mJ = m[:, None, None] * J
+        M = jnp.sum(mJ[..., :, None] * J[..., None, :], axis=(0, 1))
+        f = -jnp.sum(mJ * acc[..., None], axis=(0, 1))
         q, qd = x[3:7], xd[3:7]
         Jb = jnp.stack([self.params.Jx, self.params.Jy, self.params.Jz])
         om = lambda q_, qd_: _body_rate(q_, qd_) + w0 * quaternion_matrix(q_)[2]
