@@ -375,7 +375,7 @@ def main(argv=None):
         help="comma list of SOLVER:MAP_BATCH for the batch, the first one reported as "
         "batch_orbits_per_s; MAP_BATCH: members each device solves at once (lax.map "
         "batch_size), 0: all of its members at once (vmap). Default on CPU "
-        "'dopri8_unrolled:0,dopri8:1' (vmap per core; then one member at a time per core), "
+        "'dopri8:1,dopri8_unrolled:0' (one member at a time per core; then vmap per core), "
         "on an accelerator 'dopri8_unrolled:0'",
     )
     ap.add_argument("--scipy-tols", default="1e-8,1e-9,1e-10,1e-11,1e-12")
@@ -393,7 +393,10 @@ def main(argv=None):
     devices = jax.devices()
     if args.batch_configs is None:
         cpu = devices[0].platform == "cpu"
-        args.batch_configs = "dopri8_unrolled:0,dopri8:1" if cpu else "dopri8_unrolled:0"
+        # on CPU, with XLA's loops in one kernel (tether_jax._config), one member at a time
+        # per core beat the vmapped unrolled solver: 100 against 96 orbits/s, compile and
+        # first run 3.7 against 5.8 s (docs/performance.md)
+        args.batch_configs = "dopri8:1,dopri8_unrolled:0" if cpu else "dopri8_unrolled:0"
     out = {
         "n": args.n,
         "t_end_s": T_ORBIT,

@@ -207,10 +207,11 @@ def simulate(
             tension is the paper model's tension evaluated on the linear motion).
         rtol, atol: error control; the defaults reach about 1e-10 relative accuracy
             (measured in tests and benchmarks/bench_tow.py).
-        solver: diffrax solver name (see :func:`tether_jax.integrate`); ``"dopri8_unrolled"``
-            runs one trajectory 1.5-2.8x faster than the default ``"dopri8"`` (same steps,
-            same result to rounding) but compiles in ~4 s instead of ~2.6 s
-            (docs/performance.md).
+        solver: diffrax solver name (see :func:`tether_jax.integrate`). With XLA's CPU
+            loops in one kernel (:mod:`tether_jax._config`) the default ``"dopri8"`` is
+            also the fastest for one trajectory: 0.54 ms against 0.68-0.74 ms for
+            ``"dopri8_unrolled"`` (case 1, 3000 s, rtol 1e-10), which compiles in 2.8 s
+            instead of 0.45 s (docs/performance.md).
         max_steps: step budget.
         throw: raise on solver failure; pass ``False`` under ``vmap`` and read
             ``success``.
