@@ -96,8 +96,12 @@ def set_cpu_threads(threads: int) -> None:
     --cpu-devices 1 [--cpu-threads 1]``, 4 alternating runs each) ran with one thread:
     forward evaluation 5.0-5.8 against 6.6-6.8 ms, the optimiser's forward-mode Jacobian
     48-51 against 67-87 ms, the replay gradient 23-24 against 33-38 ms; first calls
-    (compilation) took 1.2-1.5x longer. With several XLA host devices (a sharded batch)
-    one thread serialises them: keep the default there (docs/performance.md). Linux only.
+    (compilation) took 1.2-1.5x longer. Those figures predate the one-kernel loops (module
+    docstring), which leave little to hand between threads: the same command, 2
+    alternating runs each, gave forward 1.29-1.33 against 1.12-1.68 ms, Jacobian 13.0
+    against 12.2-13.5 ms, replay gradient 6.3-6.5 against 5.1-8.2 ms (within the noise).
+    With several XLA host devices (a sharded batch) one thread serialises them: keep the
+    default there (docs/performance.md). Linux only.
 
     The pool is sized from the CPU affinity when the runtime starts: this restricts the
     calling thread to the first ``threads`` cores of its affinity while JAX starts its CPU

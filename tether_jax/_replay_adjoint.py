@@ -63,11 +63,11 @@ class ReplayAdjoint(eqx.Module):
     Cost per accepted step of the backward pass: 13 ``jax.vjp`` of the vector field at the
     stages' states (formed from the recorded increments), no field evaluation, no
     step-size controller, no checkpoint recursion. Slosh tow design (235 steps, 301
-    saves; docs/performance.md): the merit's gradient 4.6-4.8x the forward evaluation
-    with JAX's default CPU runtime and 4.0-4.5x with ``set_cpu_threads(1)`` (in-process
-    medians), against 6.7-7.7x with ``RecursiveCheckpointAdjoint`` (loaded machine);
-    ~70 % of it is the field's ``jax.vjp``, which XLA on CPU runs 8-12x slower than the
-    field itself.
+    saves; docs/performance.md), with XLA's CPU loops in one kernel
+    (:mod:`tether_jax._config`): the merit's gradient 4.0-4.4x the forward evaluation
+    (in-process medians; 4.1-4.8x with ``RecursiveCheckpointAdjoint``); about a third of
+    it is the field's ``jax.vjp`` (0.63 us against 0.18 us for the field), the rest the
+    forward solve and the stage loop's bookkeeping.
     """
 
 

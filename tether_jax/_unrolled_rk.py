@@ -14,7 +14,9 @@ The price is compile time: XLA compiles the vector field once per stage. JAX tra
 lowers it once (the stages call one jitted function, :func:`_vf`): for the N = 40 chain's
 vmapped batch that cut tracing and lowering from 6.4 s to 2.4 s, the XLA compilation
 (10 s) unchanged (docs/performance.md). Use it for vmapped batches, where it pays; a
-single solve gains little over the looped version.
+single solve loses with XLA's CPU loops in one kernel (:mod:`tether_jax._config`): the
+tow's 0.68-0.74 ms against 0.54 ms for the looped Dopri8, and the chain's batch runs
+faster one member at a time per core with the looped one (100 against 96 orbits/s).
 """
 
 from typing import ClassVar
