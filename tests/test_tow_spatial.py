@@ -523,3 +523,27 @@ def test_design_objective_spatial_equals_direct_simulation_and_gradient():
                       rtol=1e-12)
     c = check_design_gradient(prob, x, rel_step=1e-5)
     assert c["rel_error"][0] < 1e-6 and c["rel_error"][1] < 1e-3, c["rel_error"]
+
+
+@pytest.mark.parametrize("m", [12, 13])
+def test_kkt_solve_pivots_like_lapack(m):
+    """The in-JAX elimination (spatial._kkt_solve): a system whose leading block is zero
+    (pivoting needed, as the KKT matrix's constraint block), against LAPACK, with its
+    gradient and under vmap."""
+    from tether_jax.tow.spatial import _kkt_solve
+
+    rng = np.random.default_rng(m)
+    K = rng.normal(size=(m, m))
+    K[:4, :4] = 0.0
+    b = rng.normal(size=m)
+    x = np.concatenate(_kkt_solve(jnp.asarray(K), jnp.asarray(b), 9))
+    ref = np.linalg.solve(K, b)
+    np.testing.assert_allclose(x, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+    loss = lambda K_, solve: jnp.sum(solve(K_) ** 2)
+    g = jax.grad(loss)(jnp.asarray(K), lambda K_: jnp.concatenate(_kkt_solve(K_, b, 9)))
+    g_ref = jax.grad(loss)(jnp.asarray(K), lambda K_: jnp.linalg.solve(K_, b))
+    np.testing.assert_allclose(g, g_ref, rtol=0, atol=1e-12 * np.abs(g_ref).max())
+    Ks = jnp.stack([jnp.asarray(K), jnp.asarray(K[::-1])])
+    xs = jax.vmap(lambda K_: jnp.concatenate(_kkt_solve(K_, b, 9)))(Ks)
+    ref1 = np.linalg.solve(K[::-1], b)
+    np.testing.assert_allclose(xs[1], ref1, rtol=0, atol=1e-13 * np.abs(ref1).max())

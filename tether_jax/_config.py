@@ -14,14 +14,16 @@ the threshold it compiles the whole loop into one kernel. tether_jax raises that
 (``xla_cpu_small_while_loop_byte_threshold``, an XLA backend option, to 1e9 bytes) when it
 is imported, by adding it to the environment variable ``XLA_FLAGS``, which XLA reads when
 JAX starts its CPU backend at the first computation. On the 2-core machine of
-docs/performance.md it makes one slosh-tow solve 3.5-5x faster (3.99 -> 1.01 ms at 5e-11)
-and the design gradient's forward solve 4.8x. It changes how XLA compiles loops, not the
-equations: the code is compiled differently, so rounding differs and an adaptive solve may
-take a slightly different step sequence (the tow over 1000 s at rtol 1e-11: angles
-within 1.8e-10 rad of XLA's default). It applies to the whole
-process; a value already in ``XLA_FLAGS`` is left alone, and ``TETHER_JAX_KEEP_XLA_LOOPS=1``
-set before the import keeps XLA's default. Imported after JAX's first computation,
-tether_jax cannot change it and warns.
+docs/performance.md it makes one slosh-tow solve 4-7x faster (4.0 -> 0.7-1.0 ms at 5e-11),
+the design gradient's forward evaluation 4-5x and one deployed-chain orbit 1.7x. It
+changes how XLA compiles loops, not the equations: rounding differs, so an adaptive solve
+may take a slightly different step sequence (the tow over 1000 s at rtol 1e-11: angles
+within 1.8e-10 rad of XLA's default). A library call in a loop (a matrix product sent to
+YNNPACK, LAPACK) keeps that loop out, hence the written-out products in the replay adjoint
+and the spatial tow. The setting applies to the whole process; a value already in
+``XLA_FLAGS`` is left alone, and ``TETHER_JAX_KEEP_XLA_LOOPS=1`` set before the import
+keeps XLA's default. Imported after JAX's first computation, tether_jax cannot change it
+and warns.
 """
 
 import os
@@ -64,7 +66,7 @@ def _set_cpu_loops() -> None:
     if xla_bridge.backends_are_initialized():
         warnings.warn(
             "tether_jax was imported after JAX's first computation, so it could not set "
-            f"XLA's {_LOOP_OPTION}: ODE solves on CPU run 3-5x slower. Import tether_jax "
+            f"XLA's {_LOOP_OPTION}: ODE solves on CPU run 2-7x slower. Import tether_jax "
             "before computing with JAX (or put "
             f"--xla_backend_extra_options={_LOOP_OPTION}={_LOOP_BYTES} in XLA_FLAGS).",
             RuntimeWarning,

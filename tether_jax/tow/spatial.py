@@ -164,7 +164,8 @@ def _kkt_solve(K, b, n):
     In elementwise JAX operations rather than ``jnp.linalg.solve``: LAPACK is a library
     call, which keeps XLA on CPU from compiling the solver's loops into one kernel
     (:mod:`tether_jax._config`). Same algorithm as LAPACK's ``getrf``/``getrs``, as
-    accurate (a 12 x 12 KKT system of condition 1.3e8: 5e-14 relative against 4e-14).
+    accurate (a 12 x 12 KKT system of condition 1.3e8: 4.1e-14 relative on the worst
+    entry against a 50-digit solve, as LAPACK).
     """
     m = K.shape[0]
     idx = jnp.arange(m)
