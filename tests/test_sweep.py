@@ -238,3 +238,22 @@ def test_bad_chunk_size():
 def test_bad_format():
     with pytest.raises(ValueError, match="`format` must be 'netcdf' or 'zarr', got 'hdf5'"):
         run_sweep(lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)}, format="hdf5")
+
+
+@pytest.mark.parametrize("member_batch", [1, 2, 5])
+def test_member_batch_maps_members_with_the_same_results(swept, member_batch):
+    """``member_batch`` (lax.map, k members at a time) against the vmapped fixture sweep:
+    same values to rounding, failures included (a batch larger than a chunk is clipped)."""
+    res, _, _ = swept
+    other = run_sweep(oscillator_summary, make_batch(), chunk_size=3, progress=False,
+                      member_batch=member_batch)
+    np.testing.assert_allclose(other.dataset["x_path"].values, res.dataset["x_path"].values,
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(other.dataset["success"].values, res.dataset["success"].values)
+
+
+@pytest.mark.parametrize("member_batch", [-1, 1.5, True])
+def test_bad_member_batch(member_batch):
+    with pytest.raises(ValueError, match="`member_batch` must be an integer >= 0"):
+        run_sweep(lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)},
+                  member_batch=member_batch)

@@ -124,3 +124,21 @@ def test_bad_config_is_one_line_exit_2(tmp_path, capsys, text, match):
     err = capsys.readouterr().err
     assert err.startswith("tether-jax: error: ") and match in err and err.count("\n") == 1
     assert str(cfg) in err
+
+
+def test_member_batch_flag(tmp_path, capsys):
+    """``--member-batch 1`` (members one by one): the same dataset as the vmapped default
+    to rounding; a negative value is a one-line exit 2 naming the flag."""
+    cfg = tmp_path / "a.toml"
+    cfg.write_text(
+        '[sweep]\nmodel = "oscillator"\n[model]\nn_out = 3\n[grid]\nomega = [1.0, 2.0, 3.0]\n'
+    )
+    out = tmp_path / "out"
+    assert main(["sweep", str(cfg), "--out", str(out), "--quiet", "--member-batch", "1"]) == 0
+    capsys.readouterr()
+    reference = run_config(load_config(cfg), progress=False).dataset
+    xr.testing.assert_allclose(load_sweep(out), reference, rtol=1e-12, atol=1e-12)
+    assert main(["sweep", str(cfg), "--out", str(tmp_path / "o2"), "--quiet",
+                 "--member-batch", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert "--member-batch must be >= 0" in err and err.count("\n") == 1

@@ -80,13 +80,17 @@ def _sweep(args) -> int:
     except SweepConfigError as e:
         raise CliError(str(e)) from None
     _check_sizes(cfg)
+    if args.member_batch < 0:
+        raise CliError(f"--member-batch must be >= 0 (0: all of a device's members at once), "
+                       f"got {args.member_batch}")
     out = (
         Path(args.out) if args.out is not None else Path("out") / "sweeps" / Path(args.config).stem
     )
     if out.exists() and not out.is_dir():
         raise CliError(f"--out: {str(out)!r} exists and is not a folder")
     try:
-        res = run_config(cfg, out_dir=out, progress=show_progress(args), format=args.format)
+        res = run_config(cfg, out_dir=out, progress=show_progress(args), format=args.format,
+                         member_batch=args.member_batch)
     except SweepMismatchError as e:
         raise CliError(str(e)) from None
     except ValueError as e:  # a parameter value the model rejects
@@ -137,6 +141,15 @@ def register(subparsers) -> None:
         default="netcdf",
         help="file format of the final dataset (default: netcdf; chunk files are netCDF "
         "either way, so a sweep can be resumed or finished in the other format)",
+    )
+    p.add_argument(
+        "--member-batch",
+        type=int,
+        metavar="K",
+        default=0,
+        help="members each device solves at once: 0 (default) all of its slice (vmap); K "
+        ">= 1: K at a time (jax.lax.map), 1 one by one -- faster on CPU for the deployed "
+        "chain and the spatial tow (docs/sweeps.md)",
     )
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar (it is shown only on a terminal anyway)")

@@ -335,6 +335,7 @@ def run_config(
     progress: bool = True,
     devices: Sequence[jax.Device] | None = None,
     partition: str = "auto",
+    member_batch: int = 0,
     format: str = "netcdf",
 ) -> SweepResult:
     """Run the sweep described by ``cfg`` with :func:`tether_jax.studies.run_sweep`.
@@ -342,9 +343,10 @@ def run_config(
     The varied parameters are the coordinates of the dataset; the fixed ones and the
     options are stored as attributes (``fixed``, ``options``, JSON). Parameter values
     are checked by the model before anything is compiled. ``out_dir``, ``progress``,
-    ``devices``, ``partition`` and ``format`` (``"netcdf"`` or ``"zarr"``, the final
-    dataset's file format) are passed to :func:`~tether_jax.studies.run_sweep`; where
-    and how the results are stored is not part of the config.
+    ``devices``, ``partition``, ``member_batch`` and ``format`` (``"netcdf"`` or
+    ``"zarr"``, the final dataset's file format) are passed to
+    :func:`~tether_jax.studies.run_sweep`; where and how the results are computed and
+    stored is not part of the config.
 
     Raises:
         ValueError: a parameter value the model rejects (the message names it).
@@ -372,5 +374,6 @@ def run_config(
         progress=progress,
         devices=devices,
         partition=partition,
+        member_batch=member_batch,
         format=format,
     )

@@ -319,8 +319,9 @@ def failed_members(dataset) -> list[dict[str, Any]]:
 class _ChunkProgram:
     """The compiled, sharded, vmapped chunk function; compiled on first use."""
 
-    def __init__(self, fn, static, treedef, names, padded, devices, partition):
+    def __init__(self, fn, static, treedef, names, padded, devices, partition, member_batch):
         self.fn, self.static, self.treedef, self.names = fn, static, treedef, names
+        self.member_batch = member_batch
         self.padded, self.n_devices = padded, len(devices)
         self.requested, self.partition = partition, None
         mesh = Mesh(np.asarray(devices, dtype=object), ("batch",))
@@ -346,7 +347,11 @@ class _ChunkProgram:
 
     def _call(self, leaves):
         dynamic = jax.tree_util.tree_unflatten(self.treedef, leaves)
-        return eqx.filter_vmap(self._member)(eqx.combine(dynamic, self.static))
+        if not self.member_batch:
+            return eqx.filter_vmap(self._member)(eqx.combine(dynamic, self.static))
+        local = leaves[0].shape[0]  # this device's slice under shard_map
+        return jax.lax.map(lambda d: self._member(eqx.combine(d, self.static)), dynamic,
+                           batch_size=min(self.member_batch, local))
 
     def _place(self, host: np.ndarray) -> jax.Array:
         return jax.make_array_from_callback(host.shape, self.sharding, lambda idx: host[idx])
@@ -463,6 +468,7 @@ def run_sweep(
     progress: bool = True,
     devices: Sequence[jax.Device] | None = None,
     partition: str = "auto",
+    member_batch: int = 0,
     format: str = "netcdf",
 ) -> SweepResult:
     """Evaluate ``fn`` on every member of ``batch``, chunk by chunk, sharded over devices.
@@ -495,6 +501,16 @@ def run_sweep(
             back to ``"gspmd"`` with a ``RuntimeWarning`` when the function does not
             compile under ``shard_map`` (as of writing, lineax's solves inside diffrax
             event root-finding do not). Results agree either way (to rounding).
+        member_batch: members each device evaluates at once. ``0`` (default): all of its
+            slice of the chunk at once (``vmap``); ``k >= 1``: ``jax.lax.map`` over its
+            slice, ``k`` members at a time (``vmap`` within each group), so ``1`` solves
+            them one by one. A vmapped adaptive solve runs every member until the slowest
+            finishes and turns branches into selects over all members; with XLA's CPU
+            loops in one kernel (:mod:`tether_jax._config`) one at a time is faster for
+            models with events or long fields: the spatial tow's 64-member batch 16.4
+            against 2.4 trajectories/s, the N = 40 chain's 100 against 46 orbits/s
+            (docs/performance.md); the planar tow's vmapped batch is faster (keep 0).
+            Results agree either way (to rounding); not part of the fingerprint.
         format: file format of the final dataset in ``out_dir``: ``"netcdf"`` (default,
             ``sweep.nc``, via h5netcdf) or ``"zarr"`` (``sweep.zarr``, a Zarr v3 store
             written to a temporary folder and renamed into place). Chunk files are netCDF
@@ -505,8 +521,9 @@ def run_sweep(
         :class:`SweepResult`.
 
     Raises:
-        ValueError: a malformed batch, ``chunk_size < 1``, an unknown ``partition`` or
-            ``format``, or ``fn`` not returning a mapping with ``"success"``.
+        ValueError: a malformed batch, ``chunk_size < 1``, ``member_batch < 0``, an unknown
+            ``partition`` or ``format``, or ``fn`` not returning a mapping with
+            ``"success"``.
         SweepMismatchError: ``out_dir`` belongs to a different sweep, or the processes
             of a multi-process run disagree on the sweep or its finished chunks.
 
@@ -531,6 +548,14 @@ def run_sweep(
         or chunk_size < 1
     ):
         raise ValueError(f"`chunk_size` must be a positive integer, got {chunk_size!r}.")
+    if (
+        not isinstance(member_batch, int | np.integer)
+        or isinstance(member_batch, bool)
+        or member_batch < 0
+    ):
+        raise ValueError(
+            f"`member_batch` must be an integer >= 0 (0: vmap), got {member_batch!r}."
+        )
     columns, static, treedef, n = batch_leaves(batch)
     names = list(columns)
     if MEMBER in names:
@@ -571,7 +596,8 @@ def run_sweep(
                     out / MANIFEST, (json.dumps(manifest, indent=1) + "\n").encode()
                 )
 
-    program = _ChunkProgram(fn, static, treedef, names, padded, devices, partition)
+    program = _ChunkProgram(fn, static, treedef, names, padded, devices, partition,
+                            int(member_batch))
     results: list[dict[str, np.ndarray] | None] = [None] * n_chunks
     n_resumed = 0
     if chunk_dir is not None:
