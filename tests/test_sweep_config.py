@@ -140,3 +140,16 @@ def test_example_configs_are_valid():
     sizes = {p.stem: load_config(p).n_members for p in configs}
     assert sizes["sweep_tow_design_map"] == 16 * 12
     assert sizes["sweep_tow_fuel_mc"] == 2000 and sizes["sweep_deploy_stage1_mc"] == 4000
+
+
+def test_models_choose_their_member_batch():
+    """The TOML models' default ``member_batch`` (run_config without one): one member at a
+    time for the spatial tow and the deployment, vmap for the planar tow and the
+    oscillator."""
+    from tether_jax.studies.models import get_model
+
+    tow = get_model("tow")
+    assert tow.member_batch({"variant": "spatial"}) == 1
+    assert tow.member_batch({"variant": "paper"}) == 0
+    assert get_model("deploy").member_batch({}) == 1
+    assert get_model("oscillator").member_batch is None

@@ -80,7 +80,7 @@ def _sweep(args) -> int:
     except SweepConfigError as e:
         raise CliError(str(e)) from None
     _check_sizes(cfg)
-    if args.member_batch < 0:
+    if args.member_batch is not None and args.member_batch < 0:
         raise CliError(f"--member-batch must be >= 0 (0: all of a device's members at once), "
                        f"got {args.member_batch}")
     out = (
@@ -146,10 +146,10 @@ def register(subparsers) -> None:
         "--member-batch",
         type=int,
         metavar="K",
-        default=0,
-        help="members each device solves at once: 0 (default) all of its slice (vmap); K "
-        ">= 1: K at a time (jax.lax.map), 1 one by one -- faster on CPU for the deployed "
-        "chain and the spatial tow (docs/sweeps.md)",
+        default=None,
+        help="members each device solves at once: 0 all of its slice (vmap); K >= 1: K at "
+        "a time (jax.lax.map), 1 one by one (default: the model's, 1 for the spatial tow "
+        "and the deployment, 0 otherwise; docs/sweeps.md)",
     )
     p.add_argument("--quiet", action="store_true",
                    help="no progress bar (it is shown only on a terminal anyway)")

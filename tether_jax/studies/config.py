@@ -335,7 +335,7 @@ def run_config(
     progress: bool = True,
     devices: Sequence[jax.Device] | None = None,
     partition: str = "auto",
-    member_batch: int = 0,
+    member_batch: int | None = None,
     format: str = "netcdf",
 ) -> SweepResult:
     """Run the sweep described by ``cfg`` with :func:`tether_jax.studies.run_sweep`.
@@ -346,7 +346,8 @@ def run_config(
     ``devices``, ``partition``, ``member_batch`` and ``format`` (``"netcdf"`` or
     ``"zarr"``, the final dataset's file format) are passed to
     :func:`~tether_jax.studies.run_sweep`; where and how the results are computed and
-    stored is not part of the config.
+    stored is not part of the config. ``member_batch=None`` takes the model's
+    (``SweepModel.member_batch``: 1 for the spatial tow and the deployment, else 0).
 
     Raises:
         ValueError: a parameter value the model rejects (the message names it).
@@ -374,6 +375,7 @@ def run_config(
         progress=progress,
         devices=devices,
         partition=partition,
-        member_batch=member_batch,
+        member_batch=member_batch if member_batch is not None
+        else (cfg.model.member_batch(cfg.options) if cfg.model.member_batch else 0),
         format=format,
     )

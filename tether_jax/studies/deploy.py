@@ -132,6 +132,7 @@ def deploy_model() -> SweepModel:
         summarise=_summarise,
         check=_check,
         description="tether deployment, scenario 1 (max |phi|, max d, min tension, slack)",
+        member_batch=lambda o: 1,  # one at a time: 2.2x a vmapped batch (docs/sweeps.md)
     )
 
 

@@ -104,6 +104,10 @@ class SweepModel:
             option values leave without effect (a config fixing, gridding or dispersing one
             is rejected with the reason); it may also raise ``ValueError`` for option
             values that do not go together. ``None``: every parameter always acts.
+        member_batch: ``(options) -> int``: the members a device solves at once when
+            :func:`~tether_jax.studies.run_config` is not told (``run_sweep``'s
+            ``member_batch``: 0 vmaps them all, ``k`` maps them ``k`` at a time).
+            ``None``: 0.
     """
 
     name: str
@@ -113,6 +117,7 @@ class SweepModel:
     check: Callable[[Mapping[str, Any]], None]
     description: str
     unused_parameters: Callable[[Mapping[str, Any]], Mapping[str, str]] | None = None
+    member_batch: Callable[[Mapping[str, Any]], int] | None = None
 
 
 _REGISTRY: dict[str, Callable[[], SweepModel]] = {}

@@ -234,6 +234,9 @@ def tow_model() -> SweepModel:
         check=_check,
         unused_parameters=_unused,
         description="slosh tow (peak swings, min tension, slack, min tug-debris distance)",
+        # the spatial solve's segments, events and monitor are selects under vmap: one
+        # member at a time runs faster (docs/sweeps.md); the planar batch vmaps best
+        member_batch=lambda o: 1 if o["variant"] == "spatial" else 0,
     )
 
 
