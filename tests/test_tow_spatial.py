@@ -455,8 +455,9 @@ def test_sweep_summaries_spatial(rigid_paper):
 
 @pytest.mark.slow
 def test_sweep_variant_spatial(rigid_paper):
-    """``variant = "spatial"`` in a sweep (vmapped: the vmap test of the spatial model):
-    members equal single runs, the new fields are present."""
+    """``variant = "spatial"`` in a sweep (vmapped, ``member_batch=0`` instead of the
+    model's one-by-one default: the vmap test of the spatial model): members equal single
+    runs, the new fields are present."""
     from tether_jax.studies import parse_config, run_config
 
     cfg = parse_config({
@@ -465,7 +466,7 @@ def test_sweep_variant_spatial(rigid_paper):
                   "rtol": 1e-11, "atol": 1e-12, "critical_length": True},
         "grid": {"beta0": [0.0, 0.1], "F": [2.0], "l1": [30.0]},
     })
-    ds = run_config(cfg, progress=False).dataset
+    ds = run_config(cfg, progress=False, member_batch=0).dataset
     assert bool(ds["success"].all()) and "max_tension" in ds and "collision" in ds
     lstar = float(tj.tow.critical_length(CASE1, "paper"))
     assert np.allclose(ds["l1_critical"].values, lstar, rtol=1e-12)
