@@ -4,8 +4,8 @@ A *sweep* evaluates a per-member function ``fn(member) -> {name: summary}`` over
 of members: any pytree (an Equinox module, a dict ...) whose array leaves all carry a
 leading ``member`` axis of the same length. The batch is cut into chunks of
 ``chunk_size`` members; each chunk is one call of a single compiled, vmapped program
-whose batch axis is sharded over every JAX device (a :class:`jax.sharding.Mesh` with
-one ``"batch"`` axis). The last chunk is padded by repeating its last member, so all
+(or one mapping its members ``member_batch`` at a time) whose batch axis is sharded over
+every JAX device (a :class:`jax.sharding.Mesh` with one ``"batch"`` axis). The last chunk is padded by repeating its last member, so all
 chunks share one shape and the program is compiled once.
 
 ``fn`` must return a mapping of per-member arrays that includes ``"success"`` (a
@@ -317,7 +317,8 @@ def failed_members(dataset) -> list[dict[str, Any]]:
 
 
 class _ChunkProgram:
-    """The compiled, sharded, vmapped chunk function; compiled on first use."""
+    """The compiled, sharded chunk function (members vmapped, or mapped ``member_batch``
+    at a time); compiled on first use."""
 
     def __init__(self, fn, static, treedef, names, padded, devices, partition, member_batch):
         self.fn, self.static, self.treedef, self.names = fn, static, treedef, names
