@@ -5,8 +5,9 @@ of members: any pytree (an Equinox module, a dict ...) whose array leaves all ca
 leading ``member`` axis of the same length. The batch is cut into chunks of
 ``chunk_size`` members; each chunk is one call of a single compiled, vmapped program
 (or one mapping its members ``member_batch`` at a time) whose batch axis is sharded over
-every JAX device (a :class:`jax.sharding.Mesh` with one ``"batch"`` axis). The last chunk is padded by repeating its last member, so all
-chunks share one shape and the program is compiled once.
+every JAX device (a :class:`jax.sharding.Mesh` with one ``"batch"`` axis). The last
+chunk is padded by repeating its last member, so all chunks share one shape and the
+program is compiled once.
 
 ``fn`` must return a mapping of per-member arrays that includes ``"success"`` (a
 boolean, e.g. :attr:`tether_jax.ODESolution.success` from a solve with
