@@ -30,6 +30,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax.flatten_util import ravel_pytree
 
+from ._fusion import division_barrier
+
 _TAB = dfx.Dopri8.tableau
 _STAGES = len(_TAB.c)  # 13 evaluations per step; the 14th increment is the next step's first
 _A = np.zeros((_STAGES, _STAGES))
@@ -171,6 +173,7 @@ def _replay_bwd(residuals, grad_obj, perturbed, vjp_arg, ts, cfg):
         # (the tableau's products written out, not a dot: XLA on CPU sends a dot to a
         # library call, which keeps this loop out of its one-kernel compilation, _config)
         live = jnp.where(k < n, 1.0, 0.0)
+        barrier = division_barrier(hk)
         zs = jnp.stack([zk + live * sum(float(a) * ks[m] for m, a in enumerate(row) if a)
                         if row.any() else zk for row in _A])
 
@@ -179,6 +182,8 @@ def _replay_bwd(residuals, grad_obj, perturbed, vjp_arg, ts, cfg):
             fbar, zbar, pbar = c
             _, pull = jax.vjp(lambda z, p: field(tk + C[i] * hk, z, p), zs[i], p0)
             zi_bar, pi_bar = pull(fbar[i])
+            if barrier is not None:  # else XLA recomputes the pullback's tail in each of
+                zi_bar = barrier(zi_bar)  # the update's 13 x 6 entries (_fusion)
             return fbar + hk * A[i][:, None] * zi_bar[None], zbar + zi_bar, pbar + pi_bar
 
         _, zbar, pbar = jax.lax.fori_loop(0, _STAGES, rev_stage,

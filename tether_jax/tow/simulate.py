@@ -7,6 +7,7 @@ from jaxtyping import Array, Bool, Float, Int
 
 from .. import lagrangian as lg
 from .._config import require_x64
+from .._fusion import division_barrier
 from ..solve import integrate
 from . import _lean
 from .models import MODELS, PaperTow, make_model
@@ -74,24 +75,6 @@ def linear_response(
     return q, qd, qdd
 
 
-def _fusion_barrier(y):
-    """The lean field's ``mark`` for a vmapped solve on CPU: ``x / one``, with ``one`` a
-    runtime 1 taken from the state (so that XLA cannot fold it away); identity elsewhere.
-
-    XLA on CPU fuses each output of an elementwise computation separately and
-    recomputes the work they share in every one of them: vmapped, the tow's lean field
-    ran ~3.5x its operations (2362 HLO operations, its 6 sines/cosines 7 times). A
-    division is an operation XLA does not duplicate into several fusions, so each marked
-    value is computed once, stored and reloaded (1538 instead of 2362 HLO operations,
-    about 2.5x less time per member-evaluation; docs/performance.md). The formulas are unchanged (``x / 1.0 == x``); the
-    results agree to rounding (XLA contracts operations differently across fusions).
-    """
-    if jax.default_backend() != "cpu":
-        return None
-    one = 1.0 + 0.0 * y[-1]
-    return lambda x: x / one
-
-
 @eqx.filter_jit
 def _simulate(
     params, angles0, rates0, t_end, n_out, model, rtol, atol, solver, max_steps, throw, progress,
@@ -133,7 +116,7 @@ def _simulate(
             return mt.flat_vector_field(t, y, args)
         n = mt.n_dof
         acc = getattr(_lean, f"{mt.name}_accelerations")(y[:n], y[n:], mt.params,
-                                                          mark=_fusion_barrier(y))
+                                                          mark=division_barrier(y[-1]))
         return (*y[n:], *acc)  # = mt.scalar_vector_field, computed once per member
 
     y0 = jnp.concatenate(m.initial_state(angles0, rates0))
