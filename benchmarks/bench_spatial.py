@@ -28,7 +28,7 @@ import numpy as np
 
 import tether_jax  # noqa: F401  (float64)
 from tether_jax.tow import TowParams, simulate
-from tether_jax.tow.spatial import TetherLine, simulate_spatial
+from tether_jax.tow.spatial import COMPILER_OPTIONS, TetherLine, simulate_spatial
 
 
 def _timed(fn, repeats):
@@ -88,7 +88,8 @@ def main(argv=None) -> int:
             "ratio_spatial_over_planar": warm / pwarm,
         }
     thetas = 0.1 + 0.02 * jax.random.normal(jax.random.key(0), (a.batch,))
-    batched = jax.jit(jax.vmap(lambda th: spatial(a.batch_rtol, angles0.at[0].set(th))))
+    batched = jax.jit(jax.vmap(lambda th: spatial(a.batch_rtol, angles0.at[0].set(th))),
+                      compiler_options=COMPILER_OPTIONS)
     res, warm, compile_s = _timed(lambda: batched(thetas), max(1, a.repeats // 2))
     out |= {"batch": a.batch, "batch_rtol": a.batch_rtol, "batch_wall_s": warm,
             "batch_trajectories_per_s": a.batch / warm, "batch_compile_s": compile_s,

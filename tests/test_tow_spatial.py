@@ -305,6 +305,19 @@ def test_out_of_plane_start_leaves_the_plane(rigid_paper):
     assert float(np.max(np.abs(r.jacobi - r.jacobi[0]))) < 1e-9 * abs(float(r.jacobi[0]))
 
 
+def test_compiler_options_only_at_the_top_level():
+    """``simulate_spatial`` compiles its own program with ``COMPILER_OPTIONS``, and under a
+    caller's trace (where JAX refuses compiler options) the plain program."""
+    from tether_jax.tow import spatial
+
+    seen = []
+    probe = lambda x: seen.append(spatial._top_level()) or x
+    probe(1.0)
+    jax.jit(probe)(1.0)
+    jax.vmap(probe)(jnp.ones(2))
+    assert seen == [True, False, False]
+
+
 @pytest.mark.slow
 def test_vector_field_grad_matches_central_difference():
     m = SpatialTow(CASE1, TetherLine(beads=2), "beads")

@@ -889,7 +889,8 @@ def simulate_spatial(
     # t_end and the tolerances are traced and `throw` is checked on the result, so new
     # values of any of them reuse the compiled program
     max_segments = max_segments if model.n_segments else 1
-    res = _run(model, angles0, rates0, stretch0, jnp.asarray(t_end, float), n_out,
+    run = _run_top_level if _top_level() else _run_traced
+    res = run(model, angles0, rates0, stretch0, jnp.asarray(t_end, float), n_out,
                jnp.asarray(rtol, float), jnp.asarray(atol, float), max_steps, max_segments)
     if not throw:
         return res
@@ -912,7 +913,22 @@ def simulate_spatial(
     return res
 
 
-@eqx.filter_jit
+# XLA's options for the spatial tow's program: the CPU's fusion emitters (MLIR-based, XLA's
+# default) compiled the elastic tow's program in 4.7 s, the classic emitters in 3.4 s,
+# which run it as fast (elastic 54.5 vs 53.3 ms, rigid 10.3 vs 6.7 ms; docs/performance.md).
+# Not for the planar tow, whose solve they run 1.8x slower. Other backends ignore it.
+# `simulate_spatial` uses them when it is not traced (JAX takes compiler options at the top
+# level only): under a caller's jit, pass them there, `jax.jit(f, compiler_options=...)`.
+COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+
+
+def _top_level() -> bool:
+    """Whether no JAX transformation is tracing (JAX's own test for compiler options)."""
+    from jax._src import core  # no public equivalent
+
+    return core.trace_state_clean()
+
+
 def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, max_segments):
     ts = jnp.linspace(0.0, t_end, n_out)
     y0 = model.initial_state(angles0, rates0, stretch0)
@@ -950,3 +966,7 @@ def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, 
         segment_taut=taut, segment_max_tension=segT,
         num_segments=jnp.sum(jnp.isfinite(t0s)), success=success, num_steps=nsteps,
     )
+
+
+_run_top_level = eqx.filter_jit(_run, compiler_options=COMPILER_OPTIONS)
+_run_traced = eqx.filter_jit(_run)
