@@ -66,10 +66,12 @@ class ReplayAdjoint(eqx.Module):
     stages' states (formed from the recorded increments), no field evaluation, no
     step-size controller, no checkpoint recursion. Slosh tow design (235 steps, 301
     saves; docs/performance.md), with XLA's CPU loops in one kernel
-    (:mod:`tether_jax._config`): the merit's gradient 4.0-4.4x the forward evaluation
-    (in-process medians; 4.1-4.8x with ``RecursiveCheckpointAdjoint``); about a third of
-    it is the field's ``jax.vjp`` (0.63 us against 0.18 us for the field), the rest the
-    forward solve and the stage loop's bookkeeping.
+    (:mod:`tether_jax._config`): the merit's gradient 3.3-4.0x the forward evaluation
+    (medians, five processes; 4.6-6.2x with ``RecursiveCheckpointAdjoint`` in the same
+    runs). Of ~3.5 ms: the forward solve with its recording ~1.45 ms, the field's
+    pullbacks ~1.3 ms (0.45 us each against 0.21 us for the field), the stage loop's
+    bookkeeping ~0.8 ms. A ``vmap`` over cotangents (``jax.jacrev``) runs slower per
+    cotangent than one reverse pass: 17.9 ms for two.
     """
 
 
