@@ -11,8 +11,8 @@ pullbacks are long chains of scalar operations, so this can multiply the work:
   stage's pullback ``fbar += h A[i] zbar_i`` recomputed the tail of the pullback in each
   of its 78 entries: 0.67 us per stage against 0.40 us with the barrier on ``zbar_i``.
 
-The barrier divides by a runtime one (``1 + 0 y`` with ``y`` an input, which XLA cannot
-fold): ``x / one == x``, so the formulas are unchanged and results agree to rounding
+The barrier divides by a runtime one (``1 + 0 s`` with ``s`` a runtime scalar, which XLA
+cannot fold): ``x / one == x``, so the formulas are unchanged and results agree to rounding
 (XLA contracts operations differently across fusions).
 """
 

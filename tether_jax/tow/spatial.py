@@ -861,6 +861,10 @@ def simulate_spatial(
     Returns:
         :class:`SpatialTowResult`.
 
+    Called outside any JAX transformation, it compiles its program with
+    :data:`COMPILER_OPTIONS` (XLA's classic CPU emitters: 3.4 s to compile instead of 4.7 s,
+    as fast to run); under a caller's ``jit`` or ``vmap``, pass them to that ``jax.jit``.
+
     Example:
         >>> import tether_jax as tj
         >>> res = tj.tow.simulate_spatial(tj.tow.TowParams(l1=30.0, F=2.0),
@@ -916,7 +920,8 @@ def simulate_spatial(
 # XLA's options for the spatial tow's program: the CPU's fusion emitters (MLIR-based, XLA's
 # default) compiled the elastic tow's program in 4.7 s, the classic emitters in 3.4 s,
 # which run it as fast (elastic 54.5 vs 53.3 ms, rigid 10.3 vs 6.7 ms; docs/performance.md).
-# Not for the planar tow, whose solve they run 1.8x slower. Other backends ignore it.
+# Not for the planar tow, whose solve they run 1.8x slower. Only XLA's CPU compiler reads
+# the option (untested on a GPU).
 # `simulate_spatial` uses them when it is not traced (JAX takes compiler options at the top
 # level only): under a caller's jit, pass them there, `jax.jit(f, compiler_options=...)`.
 COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
