@@ -175,9 +175,10 @@ def _replay_bwd(residuals, grad_obj, perturbed, vjp_arg, ts, cfg):
         # (the tableau's products written out, not a dot: XLA on CPU sends a dot to a
         # library call, which keeps this loop out of its one-kernel compilation, _config)
         live = jnp.where(k < n, 1.0, 0.0)
-        barrier = division_barrier(hk)
         zs = jnp.stack([zk + live * sum(float(a) * ks[m] for m, a in enumerate(row) if a)
                         if row.any() else zk for row in _A])
+
+        barrier = division_barrier(hk)
 
         def rev_stage(j, c):
             i = _STAGES - 1 - j

@@ -917,13 +917,9 @@ def simulate_spatial(
     return res
 
 
-# XLA's options for the spatial tow's program: the CPU's fusion emitters (MLIR-based, XLA's
-# default) compiled the elastic tow's program in 4.7 s, the classic emitters in 3.4 s,
-# which run it as fast (elastic 54.5 vs 53.3 ms, rigid 10.3 vs 6.7 ms; docs/performance.md).
-# Not for the planar tow, whose solve they run 1.8x slower. Only XLA's CPU compiler reads
-# the option (untested on a GPU).
-# `simulate_spatial` uses them when it is not traced (JAX takes compiler options at the top
-# level only): under a caller's jit, pass them there, `jax.jit(f, compiler_options=...)`.
+# XLA's options for the spatial tow's program (figures: simulate_spatial's docstring and
+# docs/performance.md). Not for the planar tow, whose solve XLA's classic CPU emitters run
+# 1.8x slower. Only XLA's CPU compiler reads the option (untested on a GPU).
 COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
 
 
