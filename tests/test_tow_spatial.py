@@ -17,6 +17,7 @@ import tether_jax as tj
 from tether_jax import lagrangian as lg
 from tether_jax.tow import SpatialTow, TetherLine, TowParams, simulate_spatial
 from tether_jax.tow.spatial import quaternion_matrix
+from tether_jax.tow.thrust import ThrustProfile
 
 CASE1 = TowParams(l1=30.0, F=2.0)
 A0 = [0.1, 0.3, 0.0, 0.0, 0.0]  # the paper's case: theta0 = 0.1, alpha0 = 0.3, in the plane
@@ -316,6 +317,53 @@ def test_compiler_options_only_at_the_top_level():
     jax.jit(probe)(1.0)
     jax.vmap(probe)(jnp.ones(2))
     assert seen == [True, False, False]
+
+
+def test_knot_time_derivatives_match_central_differences():
+    """The steps end at the thrust profile's kinks (ThrustProfile.kinks), so derivatives in
+    the knot times are accurate to the tolerance, in both modes (``adjoint``): rigid
+    tether, three kinks, against central differences at rtol 1e-12 (measured 1.4e-9
+    relative either way; 9e-5 while the steps straddled the kinks)."""
+    def run(z, rtol=1e-10, adjoint="reverse"):
+        prof = ThrustProfile(jnp.concatenate([jnp.zeros(1), z]), jnp.array([2.0, 3.0, 1.0, 0.0]))
+        r = simulate_spatial(CASE1, [0.0, 0.3, 0.0, 0.05, 0.0], thrust_profile=prof,
+                             t_end=150.0, n_out=N_OUT, rtol=rtol, atol=0.1 * rtol,
+                             adjoint=adjoint)
+        return r.angles[-1]
+
+    z = jnp.array([10.0, 30.0, 60.0])
+    fd = jnp.stack([(run(z + e, 1e-12) - run(z - e, 1e-12)) / 2e-3 for e in 1e-3 * jnp.eye(3)],
+                   axis=1)
+    for jac, adjoint in ((jax.jacfwd, "forward"), (jax.jacrev, "reverse")):
+        ad = jac(lambda z, a=adjoint: run(z, adjoint=a))(z)
+        assert np.max(np.abs(ad - fd)) < 1e-7 * np.max(np.abs(fd)), adjoint
+    with pytest.raises(ValueError, match="`adjoint` must be 'reverse' or 'forward'"):
+        simulate_spatial(CASE1, adjoint="backward")
+
+
+@pytest.mark.slow
+def test_knot_time_derivatives_through_slack_and_snap():
+    """Both modes through the located taut/slack segments (a damped elastic tether that
+    goes slack when the burn ends and bounces): the final angles' and the first two
+    switch times' derivatives in the knot times against central differences, each output
+    relative to its largest (measured at most 1.4e-5 in either mode; 1e-4 for the angles
+    and 2.5e-3 for the second switch time while the steps straddled the kinks)."""
+    line = TetherLine(EA=1e4, tether_damping=50.0)
+
+    def run(z, rtol=1e-10, adjoint="reverse"):
+        prof = ThrustProfile(jnp.concatenate([jnp.zeros(1), z]), jnp.array([2.0, 3.0, 1.0, 0.0]))
+        r = simulate_spatial(CASE1, [0.0, 0.3, 0.0, 0.05, 0.0], line=line, tether="elastic",
+                             thrust_profile=prof, t_end=150.0, n_out=3, rtol=rtol,
+                             atol=0.1 * rtol, adjoint=adjoint)
+        return jnp.concatenate([r.angles[-1], r.segment_end[:2]])
+
+    z = jnp.array([10.0, 30.0, 60.0])
+    fd = jnp.stack([(run(z + e, 1e-12) - run(z - e, 1e-12)) / 2e-3 for e in 1e-3 * jnp.eye(3)],
+                   axis=1)
+    for jac, adjoint in ((jax.jacfwd, "forward"), (jax.jacrev, "reverse")):
+        ad = jac(lambda z, a=adjoint: run(z, adjoint=a))(z)
+        err = np.max(np.abs(ad - fd), axis=1) / np.max(np.abs(fd), axis=1)
+        assert np.all(err < 3e-5), (adjoint, err)
 
 
 @pytest.mark.slow

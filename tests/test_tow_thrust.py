@@ -61,6 +61,15 @@ def test_gradients_in_thrusts_and_times_match_central_differences():
     assert np.all(np.isfinite(np.asarray(g))) and np.all(np.asarray(g) != 0)
 
 
+def test_kinks_are_the_knots_where_the_slope_changes():
+    p = ThrustProfile([5.0, 10.0, 20.0, 30.0, 40.0, 50.0], [2.0, 2.5, 3.5, 1.0, 0.0, 0.0])
+    # slopes 0 | 0.1, 0.1, -0.25, -0.1, 0 | 0: t = 10 (collinear) and 50 (flat) are smooth
+    np.testing.assert_array_equal(p.kinks(), [5.0, np.inf, 20.0, 30.0, 40.0, np.inf])
+    np.testing.assert_array_equal(ThrustProfile.constant(2.0).kinks(), [np.inf])
+    flat_start = ThrustProfile([0.0, 10.0], [0.0, 1.0])  # F held at 0 before t = 0: a kink
+    np.testing.assert_array_equal(flat_start.kinks(), [0.0, 10.0])
+
+
 def test_jit_and_vmap_over_profiles():
     F = jnp.stack([PROFILE.F, 2.0 * PROFILE.F, 0.5 * PROFILE.F])
     batch = jax.vmap(lambda F: ThrustProfile(PROFILE.t, F))(F)

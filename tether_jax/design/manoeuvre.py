@@ -61,6 +61,7 @@ with a decaying step, then a BFGS :func:`polish`; :func:`star_grid` checks the r
 :func:`refine_burn` restarts the polish from a lower neighbour (a bounded number of times).
 """
 
+import copy
 import math
 
 import equinox as eqx
@@ -283,10 +284,10 @@ class BurnScenario(eqx.Module):
         return jnp.stack([0.0 * self.alpha0, self.alpha0, 0.0 * self.alpha0, self.beta0,
                           0.0 * self.alpha0])
 
-    def run(self, profile: ThrustProfile, m3=None, l3=None):
+    def run(self, profile: ThrustProfile, m3=None, l3=None, adjoint: str = "reverse"):
         """:func:`simulate_spatial` of the burn with ``profile`` (padded to
         :data:`MAX_KNOTS`), fuel mass ``m3`` [kg] and pendulum length ``l3`` [m]
-        (default nominal)."""
+        (default nominal); ``adjoint``: :func:`simulate_spatial`'s (static)."""
         p = self.params
         m3 = p.m3 if m3 is None else m3
         l3 = p.l3 if l3 is None else l3
@@ -294,7 +295,7 @@ class BurnScenario(eqx.Module):
         return simulate_spatial(p, self.angles0(), line=self.line, tether="elastic",
                                 thrust_profile=pad_profile(profile), t_end=self.t_end,
                                 n_out=self.n_out, rtol=self.rtol, atol=self.atol,
-                                max_segments=MAX_SEGMENTS)
+                                max_segments=MAX_SEGMENTS, adjoint=adjoint)
 
     def thrusting(self, profile: ThrustProfile, ts):
         """Save times at which the tug thrusts (``F >= F_thr``, :attr:`thrust_threshold`)."""
@@ -665,7 +666,12 @@ class BurnDesignProblem(eqx.Module):
     D_coast) / D_min`` (the coast: burn end to window end), ``(t_burn - max_burn_time) /
     max_burn_time``; the soft minima span every fuel member. ``m3``, ``l3``: the members
     (one = nominal). ``max_burn_time`` [s]: the latest end of the burn (default and at
-    most the scenario's, whose run horizon covers its window).
+    most the scenario's, whose run horizon covers its window). ``adjoint``: how the runs
+    are differentiated (static; :func:`~tether_jax.tow.simulate_spatial`'s ``"reverse"``
+    or ``"forward"``); the optimiser's Jacobian
+    (:func:`~tether_jax.design.evaluate_with_jacobian`) uses the forward twin
+    (:meth:`forward_mode`) whatever this is: with 3 knots (6 variables) 80 ms instead of
+    188 ms to run and 16 s instead of 38 s to trace and compile (docs/performance.md).
     """
 
     scenario: BurnScenario
@@ -673,11 +679,15 @@ class BurnDesignProblem(eqx.Module):
     l3: Float[Array, " members"]
     max_burn_time: Float[Array, ""]
     knots: int = eqx.field(static=True)
+    adjoint: str = eqx.field(static=True)
 
     def __init__(self, scenario: BurnScenario, knots: int = 4, m3=None, l3=None,
-                 max_burn_time=None):
+                 max_burn_time=None, adjoint: str = "reverse"):
         if not isinstance(knots, int) or knots < 2:
             raise ValueError(f"`knots` must be an int >= 2, got {knots!r}.")
+        if adjoint not in ("reverse", "forward"):
+            raise ValueError(f"`adjoint` must be 'reverse' or 'forward', got {adjoint!r}.")
+        self.adjoint = adjoint
         self.scenario, self.knots = scenario, knots
         tb = scenario.max_burn_time if max_burn_time is None else max_burn_time
         if not 0 < float(tb) <= float(scenario.max_burn_time):
@@ -692,11 +702,20 @@ class BurnDesignProblem(eqx.Module):
     def profile(self, x) -> ThrustProfile:
         return free_profile(self.scenario, x, self.knots)
 
+    def forward_mode(self) -> "BurnDesignProblem":
+        """This problem with ``adjoint="forward"``: what
+        :func:`~tether_jax.design.evaluate_with_jacobian` differentiates with
+        ``jax.jacfwd``."""
+        twin = copy.copy(self)
+        object.__setattr__(twin, "adjoint", "forward")  # a frozen module: set on the copy
+        return twin
+
     def __call__(self, x) -> Evaluation:
         sc = self.scenario
         prof = self.profile(x)
         padded = pad_profile(prof)
-        out = jax.vmap(lambda a, b: sc.metrics(padded, sc.run(prof, a, b)))(self.m3, self.l3)
+        out = jax.vmap(lambda a, b: sc.metrics(padded, sc.run(prof, a, b, self.adjoint)))(
+            self.m3, self.l3)
         T = soft_min(out["soft_min_tension"], 0.02 * sc.min_tension)
         D = soft_min(out["soft_min_coast_distance"], 0.01 * sc.min_distance)
         g = jnp.stack([(sc.min_tension - T) / sc.min_tension,

@@ -218,15 +218,16 @@ class TowDesignProblem(eqx.Module):
             (static; the spatial model always uses its own Dopri8 with located switches).
         line: :class:`~tether_jax.tow.TetherLine` of the spatial model (``None`` for the
             planar ones; default ``TetherLine(EA=1e5)``, no damping).
-        adjoint: how the planar solve is differentiated (static): ``"reverse"`` (default;
+        adjoint: how the solve is differentiated (static): ``"reverse"`` (default;
             ``jax.grad``/``jacrev``, diffrax's recursive checkpointing), ``"forward"``
-            (``jax.jvp``/``jacfwd`` only, diffrax's ``ForwardMode``) or ``"replay"``
-            (``jax.grad``/``jacrev`` only, :class:`tether_jax.solve.ReplayAdjoint`: the
-            accepted Dopri8 steps replayed backwards; ``solver`` ``"dopri8"``). The optimiser's
-            Jacobian (:func:`~tether_jax.design.evaluate_with_jacobian`) uses the forward
-            twin (:meth:`forward_mode`) whatever this is: with 4 design variables it
-            cost 7.6x a forward evaluation in one run, reverse mode 9.8x
-            (docs/performance.md).
+            (``jax.jvp``/``jacfwd`` only, diffrax's ``ForwardMode``) or, planar models
+            only, ``"replay"`` (``jax.grad``/``jacrev`` only,
+            :class:`tether_jax.solve.ReplayAdjoint`: the accepted Dopri8 steps replayed
+            backwards; ``solver`` ``"dopri8"``). The optimiser's Jacobian
+            (:func:`~tether_jax.design.evaluate_with_jacobian`) uses the forward twin
+            (:meth:`forward_mode`) whatever this is: with 4 design variables it cost 7.6x
+            a forward evaluation in one run, reverse mode 9.8x, for the planar model
+            (docs/performance.md); the spatial model's compiles several times faster.
     """
 
     params: TowParams
@@ -273,9 +274,9 @@ class TowDesignProblem(eqx.Module):
         if adjoint not in ("reverse", "forward", "replay"):
             raise ValueError("`adjoint` must be 'reverse', 'forward' or 'replay', got "
                              f"{adjoint!r}.")
-        if adjoint != "reverse" and model == "spatial":
-            raise ValueError(f"`adjoint={adjoint!r}` applies to the planar models; the spatial "
-                             "solve (located switches) is differentiated in reverse mode.")
+        if adjoint == "replay" and model == "spatial":
+            raise ValueError("`adjoint='replay'` applies to the planar models; the spatial "
+                             "solve (located switches) takes 'reverse' or 'forward'.")
         self.adjoint = adjoint
         if model == "spatial" and line is None:
             line = TetherLine(EA=1e5, tether_damping=0.0)
@@ -305,7 +306,7 @@ class TowDesignProblem(eqx.Module):
         a0 = jnp.concatenate([self.angles0, jnp.zeros(2)])
         res = simulate_spatial(p, a0, line=self.line, tether="elastic", thrust_profile=ramp,
                                t_end=self.horizon, n_out=self.n_out, rtol=self.rtol,
-                               atol=self.atol)
+                               atol=self.atol, adjoint=self.adjoint)
         tow = SpatialTow(p, self.line, "elastic", thrust_profile=ramp)
         qd = jax.vmap(lambda x, xd: jax.jvp(lambda y: tow.angles(y)[:3], (x,), (xd,))[1])(
             res.x, res.xd)
@@ -313,11 +314,9 @@ class TowDesignProblem(eqx.Module):
                       res.success)
 
     def forward_mode(self) -> "TowDesignProblem | None":
-        """This problem with ``adjoint="forward"`` (``None`` for the spatial model, whose
-        solve has no forward mode): what :func:`~tether_jax.design.evaluate_with_jacobian`
-        differentiates with ``jax.jacfwd``."""
-        if self.model == "spatial":
-            return None
+        """This problem with ``adjoint="forward"``: what
+        :func:`~tether_jax.design.evaluate_with_jacobian` differentiates with
+        ``jax.jacfwd``."""
         twin = copy.copy(self)
         object.__setattr__(twin, "adjoint", "forward")  # a frozen module: set on the copy
         return twin

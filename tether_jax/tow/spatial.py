@@ -45,6 +45,7 @@ shorter than a step of a *taut* segment is not guarded: taut steps resolve the t
 axial oscillation.)
 """
 
+import functools
 from typing import ClassVar
 
 import diffrax as dfx
@@ -594,8 +595,13 @@ def _accelerations(model: SpatialTow, t, x, xd, mode):
 def _hermite_extreme(ta, tb, fa, fb, da, db, sign):
     """Largest ``sign * f`` of the cubic Hermite interpolant on each ``[ta, tb]``.
 
-    Returns ``(value, time)`` per interval (``sign = +1`` max, ``-1`` min).
+    Returns ``(value, time)`` per interval (``sign = +1`` max, ``-1`` min); finite, and
+    with finite derivatives, also where an input is not (the unused step slots: the caller
+    masks them, and a reverse pass multiplies their zero cotangents by these derivatives).
     """
+    fin = functools.reduce(jnp.logical_and, map(jnp.isfinite, (ta, tb, fa, fb, da, db)))
+    ta, tb = jnp.where(fin, ta, 0.0), jnp.where(fin, tb, 1.0)
+    fa, fb, da, db = (jnp.where(fin, v, 0.0) for v in (fa, fb, da, db))
     h = jnp.where(tb > ta, tb - ta, 1.0)
     ga, gb, ma, mb = sign * fa, sign * fb, sign * da * h, sign * db * h
     # p(s) = ga + ma s + c2 s^2 + c3 s^3 on s in [0, 1]; p'(s) = ma + 2 c2 s + 3 c3 s^2
@@ -603,7 +609,8 @@ def _hermite_extreme(ta, tb, fa, fb, da, db, sign):
     c3 = 2 * ga - 2 * gb + ma + mb
     a2, a1 = 3 * c3, 2 * c2
     disc = a1**2 - 4 * a2 * ma
-    sq = jnp.sqrt(jnp.maximum(disc, 0.0))
+    pos = disc > 0
+    sq = jnp.where(pos, jnp.sqrt(jnp.where(pos, disc, 1.0)), 0.0)
     lin = a2 == 0
     den = jnp.where(lin, 1.0, 2 * a2)
     r1 = jnp.where(lin, -ma / jnp.where(a1 == 0, 1.0, a1), (-a1 + sq) / den)
@@ -622,15 +629,19 @@ def _hermite_extreme(ta, tb, fa, fb, da, db, sign):
 
 def _parabola_vertex(t, f):
     """Vertex ``(value, time)`` of the parabola through three points ``t[i], f[i]``
-    (the middle value and time when the three are collinear or the vertex falls outside)."""
+    (the middle value and time when the three are collinear, the vertex falls outside or
+    a point is not finite; derivatives finite in every case, as :func:`_hermite_extreme`)."""
+    mid = f[1], t[1]
+    fin = jnp.all(jnp.isfinite(f)) & jnp.all(jnp.isfinite(t)) & (t[1] > t[0]) & (t[2] > t[1])
+    t, f = jnp.where(fin, t, jnp.arange(3.0)), jnp.where(fin, f, 0.0)
     d1 = (f[1] - f[0]) / (t[1] - t[0])
     d2 = (f[2] - f[1]) / (t[2] - t[1])
     c = (d2 - d1) / (t[2] - t[0])  # second divided difference
     safe = jnp.where(c == 0, 1.0, c)
     tv = 0.5 * (t[0] + t[1]) - d1 / (2 * safe)
-    ok = (c != 0) & (tv >= t[0]) & (tv <= t[2]) & jnp.all(jnp.isfinite(f))
+    ok = fin & (c != 0) & (tv >= t[0]) & (tv <= t[2])
     fv = f[0] + d1 * (tv - t[0]) + c * (tv - t[0]) * (tv - t[1])
-    return jnp.where(ok, fv, f[1]), jnp.where(ok, tv, t[1])
+    return jnp.where(ok, fv, mid[0]), jnp.where(ok, tv, mid[1])
 
 
 def _monitor(model, t, y, mode):
@@ -667,11 +678,31 @@ class _EventBisection(optx.Bisection):
         return super().terminate(_leaf_sum(fn), y, args, options, state, tags)
 
 
+class _KnotPID(dfx.PIDController):
+    """diffrax's PID controller whose proposed step sizes carry no derivative (as its own
+    step-size factor): a step that ends on a thrust kink moves with that knot, and the
+    steps after it shift with it instead of inheriting the derivative of its size, which
+    diffrax's does, multiplied from step to step (through located switches that put the
+    derivatives 0.2-0.4 % off in forward mode and 1-8 % in reverse; now within 1e-5 of
+    central differences in both)."""
+
+    def adapt_step_size(self, t0, t1, *args, **kwargs):
+        keep, t0n, t1n, jump, state, result = super().adapt_step_size(t0, t1, *args, **kwargs)
+        return keep, t0n, t0n + jax.lax.stop_gradient(t1n - t0n), jump, state, result
+
+
 @eqx.filter_jit
-def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments):
+def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, adjoint):
     t_end = ts[-1]
     n_seg = model.n_segments
-    ctrl = dfx.PIDController(rtol=rtol, atol=atol)
+    # steps end at the thrust profile's kinks (ThrustProfile.kinks; a smooth F(t) such as
+    # the tow design's ThrustRamp has none): rigid, 3 kinks in 150 s: 17 steps instead of
+    # 90, and the derivatives with respect to the knots 2e-8 off instead of 9e-5
+    kinks = getattr(model.thrust_profile, "kinks", None)
+    ctrl = _KnotPID(rtol=rtol, atol=atol)
+    if kinks is not None:
+        ctrl = dfx.ClipStepSizeController(ctrl, step_ts=kinks())
+    adjoint = dfx.ForwardMode() if adjoint == "forward" else dfx.RecursiveCheckpointAdjoint()
     term = dfx.ODETerm(model.vector_field)
     if n_seg:
         # one condition for all segments: the smallest mode-signed switching function;
@@ -713,6 +744,7 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments):
         sol = dfx.diffeqsolve(
             term, dfx.Dopri8(), t0, stop, None, y, args=mode, saveat=saveat,
             stepsize_controller=ctrl, max_steps=max_steps, throw=False, event=event,
+            adjoint=adjoint,
         )
         t1 = sol.ts[1][0]
         y1 = jax.tree.map(lambda a: a[0], sol.ys[1])
@@ -794,11 +826,16 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments):
 
 
 def _first_root(t, f):
-    """Root in ``[t0, t1]`` of the parabola through three points with ``f0 > 0 >= f1``."""
-    d1 = (f[1] - f[0]) / (t[1] - t[0])
+    """Root in ``[t0, t1]`` of the parabola through three points with ``f0 > 0 >= f1``
+    (the chord's root when the third point is not finite; points that are not finite are
+    replaced first, so that the derivatives stay finite, as :func:`_hermite_extreme`)."""
+    third = jnp.isfinite(f[2]) & jnp.isfinite(t[2])
+    fin = jnp.isfinite(t) & jnp.isfinite(f)
+    t, f = jnp.where(fin, t, jnp.arange(3.0)), jnp.where(fin, f, 0.0)
+    d1 = (f[1] - f[0]) / jnp.where(t[1] != t[0], t[1] - t[0], 1.0)
     den = jnp.where(t[2] > t[1], t[2] - t[0], 1.0)
     c = jnp.where(t[2] > t[1], ((f[2] - f[1]) / jnp.where(t[2] > t[1], t[2] - t[1], 1.0) - d1) / den, 0.0)
-    lin = t[0] - f[0] / d1
+    lin = t[0] - f[0] / jnp.where(d1 == 0, 1.0, d1)
 
     def body(_, lohi):
         lo, hi = lohi
@@ -808,7 +845,7 @@ def _first_root(t, f):
 
     lo, hi = jax.lax.fori_loop(0, 60, body, (t[0], t[1]))
     root = 0.5 * (lo + hi)
-    return jnp.where(jnp.all(jnp.isfinite(f)), root, lin)
+    return jnp.where(third, root, lin)
 
 
 def simulate_spatial(
@@ -829,6 +866,7 @@ def simulate_spatial(
     max_steps: int = 100_000,
     max_segments: int = 64,
     throw: bool = False,
+    adjoint: str = "reverse",
 ) -> SpatialTowResult:
     """Simulate the spatial tow from initial angles.
 
@@ -857,6 +895,14 @@ def simulate_spatial(
         throw: raise when the run does not reach ``t_end`` (``success=False``: segment or
             step budget, step-size failure): a ``RuntimeError`` naming the budget, or, when
             traced (inside ``jit``/``vmap``/``grad``), an :func:`equinox.error_if` error.
+        adjoint: how the solve is differentiated (static): ``"reverse"`` (``jax.grad``,
+            ``jacrev``, ``vjp``: diffrax's recursive checkpointing) or ``"forward"``
+            (``jax.jvp``, ``jacfwd`` only: diffrax's ``ForwardMode``). The same solution;
+            with few inputs forward mode is the cheaper (the burn design's Jacobian in 6
+            variables: 63 instead of 185 ms, first call 18 instead of 43 s;
+            docs/performance.md). A thrust profile's kinks end steps
+            (:meth:`~tether_jax.tow.thrust.ThrustProfile.kinks`), so that derivatives in
+            its knots are as accurate as the solution.
 
     Returns:
         :class:`SpatialTowResult`.
@@ -877,6 +923,8 @@ def simulate_spatial(
         raise ValueError(f"`n_out` must be an int >= 2, got {n_out!r}.")
     if not isinstance(max_segments, int) or max_segments < 1:
         raise ValueError(f"`max_segments` must be an int >= 1, got {max_segments!r}.")
+    if adjoint not in ("reverse", "forward"):
+        raise ValueError(f"`adjoint` must be 'reverse' or 'forward', got {adjoint!r}.")
     angles0 = jnp.asarray(angles0, dtype=float)
     rates0 = jnp.asarray(rates0, dtype=float)
     if angles0.shape != (5,):
@@ -895,7 +943,8 @@ def simulate_spatial(
     max_segments = max_segments if model.n_segments else 1
     run = _run_top_level if _top_level() else _run_traced
     res = run(model, angles0, rates0, stretch0, jnp.asarray(t_end, float), n_out,
-               jnp.asarray(rtol, float), jnp.asarray(atol, float), max_steps, max_segments)
+               jnp.asarray(rtol, float), jnp.asarray(atol, float), max_steps, max_segments,
+               adjoint)
     if not throw:
         return res
     what = ("simulate_spatial did not reach t_end (segment budget max_segments, step budget "
@@ -930,13 +979,14 @@ def _top_level() -> bool:
     return core.trace_state_clean()
 
 
-def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, max_segments):
+def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, max_segments,
+         adjoint):
     ts = jnp.linspace(0.0, t_end, n_out)
     y0 = model.initial_state(angles0, rates0, stretch0)
     n_seg = model.n_segments
     mode0 = (model.switching(*y0) > 0).astype(float) if n_seg else jnp.ones(0)
     rec, xs, xds, modes, success, nsteps = _simulate(
-        model, y0, mode0, ts, rtol, atol, max_steps, max_segments
+        model, y0, mode0, ts, rtol, atol, max_steps, max_segments, adjoint
     )
     t0s, t1s, taut, segT, segTt, segd, segdt, tcs = rec
     slack_t = jnp.min(tcs)

@@ -102,6 +102,20 @@ class ThrustProfile(eqx.Module):
         i, w = self._segment(time)
         return self.F[i] + w * (self.F[i + 1] - self.F[i])
 
+    def kinks(self) -> Float[Array, " knots"]:
+        """The knot times [s] at which ``F(t)``'s slope changes, ``+inf`` at the others
+        (same shape as :attr:`t`; the held values before ``t[0]`` and after ``t[-1]`` have
+        zero slope). A solver that ends its steps there (diffrax's ``step_ts``) sees a
+        smooth field within each step, so that derivatives with respect to the knots are
+        accurate to the solver's tolerance (a kink inside a step is not error-controlled:
+        1 % off in a test ODE at rtol 1e-8)."""
+        if self.num_knots == 1:
+            return jnp.full(1, jnp.inf)
+        slope = jnp.diff(self.F) / jnp.diff(self.t)
+        zero = jnp.zeros(1)
+        left, right = jnp.concatenate([zero, slope]), jnp.concatenate([slope, zero])
+        return jnp.where(left != right, self.t, jnp.inf)
+
     def impulse(self, time) -> Float[Array, "..."]:
         """``int_0^time F dt`` [N s] (exact: trapezoids between knots, the held values
         outside them)."""
