@@ -670,8 +670,9 @@ class BurnDesignProblem(eqx.Module):
     are differentiated (static; :func:`~tether_jax.tow.simulate_spatial`'s ``"reverse"``
     or ``"forward"``); the optimiser's Jacobian
     (:func:`~tether_jax.design.evaluate_with_jacobian`) uses the forward twin
-    (:meth:`forward_mode`) whatever this is: with 3 knots (6 variables) 80 ms instead of
-    188 ms to run and 16 s instead of 38 s to trace and compile (docs/performance.md).
+    (:meth:`forward_mode`) whatever this is: with 3 knots (6 variables) 63-74 ms instead
+    of 133-188 ms to run, and its first call (trace and compile) 18-20 s instead of 42-44 s
+    (docs/performance.md).
     """
 
     scenario: BurnScenario

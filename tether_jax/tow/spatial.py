@@ -899,7 +899,7 @@ def simulate_spatial(
             ``jacrev``, ``vjp``: diffrax's recursive checkpointing) or ``"forward"``
             (``jax.jvp``, ``jacfwd`` only: diffrax's ``ForwardMode``). The same solution;
             with few inputs forward mode is the cheaper (the burn design's Jacobian in 6
-            variables: 63 instead of 185 ms, first call 18 instead of 43 s;
+            variables: 63-74 instead of 133-188 ms, first call 18-20 instead of 42-44 s;
             docs/performance.md). A thrust profile's kinks end steps
             (:meth:`~tether_jax.tow.thrust.ThrustProfile.kinks`), so that derivatives in
             its knots are as accurate as the solution.
