@@ -105,6 +105,11 @@ def test_burn_end_and_threshold():
         mn.BurnScenario(F_max=1.0, min_tension=0.99)
     with pytest.raises(ValueError, match="max_burn_time"):
         mn.BurnDesignProblem(sc, 3, max_burn_time=60.0)
+    with pytest.raises(ValueError, match="`adjoint` must be 'reverse' or 'forward'"):
+        mn.BurnDesignProblem(sc, 3, adjoint="replay")
+    # the optimiser's Jacobian differentiates the forward-mode twin (jacfwd)
+    p = mn.BurnDesignProblem(sc, 3)
+    assert (p.adjoint, p.forward_mode().adjoint) == ("reverse", "forward")
 
 
 def test_speed_scale_is_the_tug_spring_frequency():

@@ -13,6 +13,7 @@
   a restart from the grid's best point while the grid finds a lower feasible one.
 """
 
+import copy
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -116,6 +117,14 @@ class _ALState(eqx.Module):
 
 def _as_vector(ev: Evaluation) -> Float[Array, " outputs"]:
     return jnp.concatenate([ev.objective[None], ev.constraints])
+
+
+def forward_twin(problem):
+    """``problem`` (a frozen Equinox module with a static ``adjoint`` field) with
+    ``adjoint="forward"``: the twin a problem's ``forward_mode()`` returns."""
+    twin = copy.copy(problem)
+    object.__setattr__(twin, "adjoint", "forward")  # a frozen module: set on the copy
+    return twin
 
 
 @eqx.filter_jit

@@ -61,7 +61,6 @@ with a decaying step, then a BFGS :func:`polish`; :func:`star_grid` checks the r
 :func:`refine_burn` restarts the polish from a lower neighbour (a bounded number of times).
 """
 
-import copy
 import math
 
 import equinox as eqx
@@ -73,7 +72,7 @@ from jaxtyping import Array, Float
 from ..tow.params import TowParams
 from ..tow.spatial import TetherLine, simulate_spatial
 from ..tow.thrust import ThrustProfile
-from ._optim import Box, Evaluation, soft_min
+from ._optim import Box, Evaluation, forward_twin, soft_min
 
 ANGLE_SCALE = 0.01
 """``a`` [rad] of the objective: an angle oscillation of ``a`` counts as one static stretch."""
@@ -707,9 +706,7 @@ class BurnDesignProblem(eqx.Module):
         """This problem with ``adjoint="forward"``: what
         :func:`~tether_jax.design.evaluate_with_jacobian` differentiates with
         ``jax.jacfwd``."""
-        twin = copy.copy(self)
-        object.__setattr__(twin, "adjoint", "forward")  # a frozen module: set on the copy
-        return twin
+        return forward_twin(self)
 
     def __call__(self, x) -> Evaluation:
         sc = self.scenario

@@ -23,7 +23,6 @@ of fuel masses ``m3`` (``vmap`` inside the loss) and requires the tension on eve
 tug, located slack gives 0).
 """
 
-import copy
 from collections.abc import Sequence
 
 import diffrax as dfx
@@ -36,7 +35,7 @@ from jaxtyping import Array, Float
 from ..solve import ReplayAdjoint, integrate
 from ..tow import TowParams, make_model
 from ..tow.spatial import SpatialTow, TetherLine, simulate_spatial
-from ._optim import Box, Evaluation, evaluate_design, soft_min
+from ._optim import Box, Evaluation, evaluate_design, forward_twin, soft_min
 
 TOW_NAMES = ("l1", "F", "ramp_time", "start_fraction")
 """Names of the tow design variables, in order."""
@@ -317,9 +316,7 @@ class TowDesignProblem(eqx.Module):
         """This problem with ``adjoint="forward"``: what
         :func:`~tether_jax.design.evaluate_with_jacobian` differentiates with
         ``jax.jacfwd``."""
-        twin = copy.copy(self)
-        object.__setattr__(twin, "adjoint", "forward")  # a frozen module: set on the copy
-        return twin
+        return forward_twin(self)
 
     def __call__(self, x: Float[Array, " 4"]) -> Evaluation:
         runs = _members(lambda m3: self.run(x, m3), self.fuel_masses)
