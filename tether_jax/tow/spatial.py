@@ -697,7 +697,7 @@ def _simulate(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, adjoint
     n_seg = model.n_segments
     # steps end at the thrust profile's kinks (ThrustProfile.kinks; a smooth F(t) such as
     # the tow design's ThrustRamp has none): rigid, 3 kinks in 150 s: 17 steps instead of
-    # 90, and the derivatives with respect to the knots 2e-8 off instead of 9e-5
+    # 90, and the derivatives with respect to the knots 1.4e-9 off instead of 9.3e-5
     kinks = getattr(model.thrust_profile, "kinks", None)
     ctrl = _KnotPID(rtol=rtol, atol=atol)
     if kinks is not None:
