@@ -70,7 +70,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ..tow.params import TowParams
-from ..tow.spatial import TetherLine, simulate_spatial
+from ..tow.spatial import ADJOINTS, TetherLine, simulate_spatial
 from ..tow.thrust import ThrustProfile
 from ._optim import Box, Evaluation, forward_twin, soft_min
 
@@ -685,7 +685,7 @@ class BurnDesignProblem(eqx.Module):
                  max_burn_time=None, adjoint: str = "reverse"):
         if not isinstance(knots, int) or knots < 2:
             raise ValueError(f"`knots` must be an int >= 2, got {knots!r}.")
-        if adjoint not in ("reverse", "forward"):
+        if adjoint not in ADJOINTS:
             raise ValueError(f"`adjoint` must be 'reverse' or 'forward', got {adjoint!r}.")
         self.adjoint = adjoint
         self.scenario, self.knots = scenario, knots

@@ -226,7 +226,8 @@ class TowDesignProblem(eqx.Module):
             (:func:`~tether_jax.design.evaluate_with_jacobian`) uses the forward twin
             (:meth:`forward_mode`) whatever this is: with 4 design variables it cost 7.6x
             a forward evaluation in one run, reverse mode 9.8x, for the planar model
-            (docs/performance.md); the spatial model's compiles several times faster.
+            (docs/performance.md); for the spatial model the design-gradient test's
+            program went from 45 to 25 s.
     """
 
     params: TowParams
@@ -312,7 +313,7 @@ class TowDesignProblem(eqx.Module):
         return TowRun(res.ts, res.angles[:, :3], qd, jax.vmap(ramp)(res.ts), res.tension,
                       res.success)
 
-    def forward_mode(self) -> "TowDesignProblem | None":
+    def forward_mode(self) -> "TowDesignProblem":
         """This problem with ``adjoint="forward"``: what
         :func:`~tether_jax.design.evaluate_with_jacobian` differentiates with
         ``jax.jacfwd``."""

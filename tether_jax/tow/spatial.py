@@ -65,6 +65,7 @@ from .thrust import ThrustProfile
 
 TETHERS = ("rigid", "elastic", "beads")
 GRAVITIES = ("paper", "exact")
+ADJOINTS = ("reverse", "forward")  # simulate_spatial's `adjoint`
 BAUMGARTE_RATE = 0.02  # [1/s], constraint-drift damping (see SpatialTow.constraint_terms)
 
 _f = lambda default: eqx.field(converter=jnp.asarray, default=default)
@@ -923,7 +924,7 @@ def simulate_spatial(
         raise ValueError(f"`n_out` must be an int >= 2, got {n_out!r}.")
     if not isinstance(max_segments, int) or max_segments < 1:
         raise ValueError(f"`max_segments` must be an int >= 1, got {max_segments!r}.")
-    if adjoint not in ("reverse", "forward"):
+    if adjoint not in ADJOINTS:
         raise ValueError(f"`adjoint` must be 'reverse' or 'forward', got {adjoint!r}.")
     angles0 = jnp.asarray(angles0, dtype=float)
     rates0 = jnp.asarray(rates0, dtype=float)
