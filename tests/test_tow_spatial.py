@@ -307,16 +307,33 @@ def test_out_of_plane_start_leaves_the_plane(rigid_paper):
 
 
 def test_compiler_options_only_at_the_top_level():
-    """``simulate_spatial`` compiles its own program with ``COMPILER_OPTIONS``, and under a
-    caller's trace (where JAX refuses compiler options) the plain program."""
-    from tether_jax.tow import spatial
+    """The spatial tow's programs compile with XLA's classic CPU emitters
+    (``tether_jax._compile``): the model, the burn scenario and problem, and the spatial
+    tow design ask for them, the planar design does not; ``options_jit`` uses them at the
+    top level only (under a caller's trace JAX refuses compiler options) and computes the
+    same either way."""
+    from tether_jax import design
+    from tether_jax._compile import CLASSIC_EMITTERS, options_jit, top_level
+    from tether_jax.design import manoeuvre as mn
+    from tether_jax.tow.spatial import COMPILER_OPTIONS, SpatialTow
 
     seen = []
-    probe = lambda x: seen.append(spatial._top_level()) or x
+    probe = lambda x: seen.append(top_level()) or x
     probe(1.0)
     jax.jit(probe)(1.0)
     jax.vmap(probe)(jnp.ones(2))
     assert seen == [True, False, False]
+    sc = mn.BurnScenario()
+    assert COMPILER_OPTIONS == CLASSIC_EMITTERS == {"xla_cpu_use_fusion_emitters": False}
+    for owner in (SpatialTow(CASE1), sc, mn.BurnDesignProblem(sc, 3),
+                  design.TowDesignProblem(model="spatial")):
+        assert owner.compiler_options == CLASSIC_EMITTERS, type(owner).__name__
+    assert design.TowDesignProblem().compiler_options is None
+    f = options_jit(lambda m, x: m.params.F * jnp.sin(x))
+    m, x = SpatialTow(CASE1), jnp.linspace(0.0, 1.0, 5)
+    want = float(CASE1.F) * np.sin(np.asarray(x))
+    for out in (f(m, x), jax.jit(f)(m, x), jax.vmap(f, in_axes=(None, 0))(m, x)):
+        np.testing.assert_allclose(out, want, rtol=1e-15)
 
 
 def test_knot_time_derivatives_match_central_differences():

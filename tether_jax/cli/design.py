@@ -241,10 +241,10 @@ def run_optimise(args) -> int:
         return _manoeuvre.run(args)  # --grid-restarts: the burn's polish restarts
     _manoeuvre.refuse(args)
     _validate(args)
-    import equinox as eqx
     import jax.numpy as jnp
 
     from .. import design
+    from .._compile import options_jit
 
     steps = args.steps or (100 if args.target == "tow" else 300)
     callback, close_progress = progress_callback(args, steps, f"optimise {args.target}")
@@ -268,7 +268,7 @@ def run_optimise(args) -> int:
         elif args.out:
             prob = design.TowDesignProblem(min_tension=T_min, horizon=args.horizon,
                                            model=args.model or "paper")
-            run = eqx.filter_jit(lambda p, x: p.run(x))
+            run = options_jit(lambda p, x: p.run(x))
             for name in ("baseline", "optimum"):
                 runs[name] = run(prob, jnp.asarray(rep[name]["x"]))
     elif args.model == "chain":

@@ -25,6 +25,8 @@ import numpy as np
 import optax
 from jaxtyping import Array, Bool, Float
 
+from .._compile import options_jit
+
 
 class Box(eqx.Module):
     """Bounds ``lower <= x <= upper`` on named design variables, by reparametrisation.
@@ -127,7 +129,7 @@ def forward_twin(problem):
     return twin
 
 
-@eqx.filter_jit
+@options_jit
 def evaluate_with_jacobian(evaluate, x: Float[Array, " vars"]):
     """``(evaluate(x), J)`` with ``J = d(objective, *constraints)/dx`` of shape
     ``(1 + constraints, vars)``: one compiled program, shared by the optimiser steps and
@@ -268,14 +270,14 @@ def optimise(
                               feasible)
 
 
-@eqx.filter_jit
+@options_jit
 def evaluate_design(evaluate, x: Float[Array, " vars"]) -> Evaluation:
     """``evaluate(x)``, compiled once per problem structure (``evaluate`` is an Equinox
     module: its arrays are traced)."""
     return evaluate(x)
 
 
-@eqx.filter_jit
+@options_jit
 def _evaluate_batch(evaluate, X):
     return jax.vmap(evaluate)(X)
 

@@ -62,6 +62,7 @@ with a decaying step, then a BFGS :func:`polish`; :func:`star_grid` checks the r
 """
 
 import math
+from typing import ClassVar
 
 import equinox as eqx
 import jax
@@ -69,8 +70,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from .._compile import options_jit
 from ..tow.params import TowParams
-from ..tow.spatial import ADJOINTS, TetherLine, simulate_spatial
+from ..tow.spatial import ADJOINTS, SpatialTow, TetherLine, simulate_spatial
 from ..tow.thrust import ThrustProfile
 from ._optim import Box, Evaluation, forward_twin, soft_min
 
@@ -210,6 +212,7 @@ class BurnScenario(eqx.Module):
     n_out: int = eqx.field(static=True)
     rtol: float = eqx.field(static=True)
     atol: float = eqx.field(static=True)
+    compiler_options: ClassVar[dict] = SpatialTow.compiler_options  # (_compile)
 
     def __init__(self, params: TowParams | None = None, line: TetherLine | None = None, *,
                  alpha0: float = 0.05, beta0: float = 0.0, delta_v: float = 0.05,
@@ -347,12 +350,12 @@ class BurnScenario(eqx.Module):
         return args
 
 
-@eqx.filter_jit
+@options_jit
 def _profile_metrics(scenario: BurnScenario, profile: ThrustProfile, m3, l3):
     return scenario.metrics(profile, scenario.run(profile, m3, l3))
 
 
-@eqx.filter_jit
+@options_jit
 def _profile_metrics_batch(scenario: BurnScenario, profile: ThrustProfile, m3, l3):
     return jax.vmap(lambda a, b: scenario.metrics(profile, scenario.run(profile, a, b)))(m3, l3)
 
@@ -680,6 +683,7 @@ class BurnDesignProblem(eqx.Module):
     max_burn_time: Float[Array, ""]
     knots: int = eqx.field(static=True)
     adjoint: str = eqx.field(static=True)
+    compiler_options: ClassVar[dict] = SpatialTow.compiler_options  # (_compile)
 
     def __init__(self, scenario: BurnScenario, knots: int = 4, m3=None, l3=None,
                  max_burn_time=None, adjoint: str = "reverse"):

@@ -32,6 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from .._compile import options_jit
 from ..solve import ReplayAdjoint, integrate
 from ..tow import TowParams, make_model
 from ..tow.spatial import SpatialTow, TetherLine, simulate_spatial
@@ -313,6 +314,12 @@ class TowDesignProblem(eqx.Module):
         return TowRun(res.ts, res.angles[:, :3], qd, jax.vmap(ramp)(res.ts), res.tension,
                       res.success)
 
+    @property
+    def compiler_options(self) -> dict | None:
+        """XLA options for the programs that run this problem (:mod:`tether_jax._compile`):
+        the spatial tow's for ``model="spatial"``."""
+        return SpatialTow.compiler_options if self.model == "spatial" else None
+
     def forward_mode(self) -> "TowDesignProblem":
         """This problem with ``adjoint="forward"``: what
         :func:`~tether_jax.design.evaluate_with_jacobian` differentiates with
@@ -446,7 +453,7 @@ def fuel_statistics(x, fuel_masses, *, min_tension: float = 0.5, horizon: float 
             "nominal_objective": float(evaluate_design(nominal, jnp.asarray(x, float)).objective)}
 
 
-@eqx.filter_jit
+@options_jit
 def _batch_runs(problem: TowDesignProblem, x) -> TowRun:
     return jax.vmap(problem.run, in_axes=(None, 0))(x, problem.fuel_masses)
 

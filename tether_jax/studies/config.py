@@ -377,5 +377,7 @@ def run_config(
         partition=partition,
         member_batch=member_batch if member_batch is not None
         else (cfg.model.member_batch(cfg.options) if cfg.model.member_batch else 0),
+        compiler_options=(cfg.model.compiler_options(cfg.options)
+                          if cfg.model.compiler_options else None),
         format=format,
     )

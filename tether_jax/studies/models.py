@@ -108,6 +108,8 @@ class SweepModel:
             :func:`~tether_jax.studies.run_config` is not told (``run_sweep``'s
             ``member_batch``: 0 vmaps them all, ``k`` maps them ``k`` at a time).
             ``None``: 0.
+        compiler_options: ``(options) -> dict | None``: XLA options for the sweep's
+            program (``run_sweep``'s ``compiler_options``); ``None``: XLA's defaults.
     """
 
     name: str
@@ -118,6 +120,7 @@ class SweepModel:
     description: str
     unused_parameters: Callable[[Mapping[str, Any]], Mapping[str, str]] | None = None
     member_batch: Callable[[Mapping[str, Any]], int] | None = None
+    compiler_options: Callable[[Mapping[str, Any]], Mapping[str, Any] | None] | None = None
 
 
 _REGISTRY: dict[str, Callable[[], SweepModel]] = {}

@@ -321,9 +321,10 @@ class _ChunkProgram:
     """The compiled, sharded chunk function (members vmapped, or mapped ``member_batch``
     at a time); compiled on first use."""
 
-    def __init__(self, fn, static, treedef, names, padded, devices, partition, member_batch):
+    def __init__(self, fn, static, treedef, names, padded, devices, partition, member_batch,
+                 compiler_options):
         self.fn, self.static, self.treedef, self.names = fn, static, treedef, names
-        self.member_batch = member_batch
+        self.member_batch, self.compiler_options = member_batch, compiler_options
         self.padded, self.n_devices = padded, len(devices)
         self.requested, self.partition = partition, None
         mesh = Mesh(np.asarray(devices, dtype=object), ("batch",))
@@ -366,7 +367,7 @@ class _ChunkProgram:
                 fn, mesh=self.sharding.mesh, in_specs=spec, out_specs=spec, check_vma=False
             )
         jitted = jax.jit(fn, in_shardings=self.sharding, out_shardings=self.sharding)
-        return jitted.lower(leaves).compile()
+        return jitted.lower(leaves).compile(self.compiler_options)
 
     def __call__(self, host_leaves: list[np.ndarray]) -> dict[str, np.ndarray]:
         leaves = [self._place(h) for h in host_leaves]
@@ -471,6 +472,7 @@ def run_sweep(
     devices: Sequence[jax.Device] | None = None,
     partition: str = "auto",
     member_batch: int = 0,
+    compiler_options: Mapping[str, Any] | None = None,
     format: str = "netcdf",
 ) -> SweepResult:
     """Evaluate ``fn`` on every member of ``batch``, chunk by chunk, sharded over devices.
@@ -513,6 +515,9 @@ def run_sweep(
             against 2.4 trajectories/s, the N = 40 chain's 100 against 46 orbits/s
             (docs/performance.md); the planar tow's vmapped batch is faster (keep 0).
             Results agree either way (to rounding); not part of the fingerprint.
+        compiler_options: XLA options for the chunk program (``None``: XLA's defaults),
+            e.g. the spatial tow's :data:`tether_jax.tow.spatial.COMPILER_OPTIONS`;
+            not part of the fingerprint.
         format: file format of the final dataset in ``out_dir``: ``"netcdf"`` (default,
             ``sweep.nc``, via h5netcdf) or ``"zarr"`` (``sweep.zarr``, a Zarr v3 store
             written to a temporary folder and renamed into place). Chunk files are netCDF
@@ -599,7 +604,8 @@ def run_sweep(
                 )
 
     program = _ChunkProgram(fn, static, treedef, names, padded, devices, partition,
-                            int(member_batch))
+                            int(member_batch), None if compiler_options is None
+                            else dict(compiler_options))
     results: list[dict[str, np.ndarray] | None] = [None] * n_chunks
     n_resumed = 0
     if chunk_dir is not None:

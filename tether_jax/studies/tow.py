@@ -191,6 +191,13 @@ def _check(p: Mapping[str, Any]) -> None:
             check_value(k, np.asarray(v))
 
 
+def _compiler_options(o: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The spatial tow's XLA options for its sweeps (:mod:`tether_jax._compile`)."""
+    from ..tow.spatial import COMPILER_OPTIONS
+
+    return COMPILER_OPTIONS if o["variant"] == "spatial" else None
+
+
 def tow_model() -> SweepModel:
     """The ``tow`` sweep model: every :class:`~tether_jax.tow.TowParams` field plus the
     initial attitude ``theta0, alpha0, phi0`` [rad] and rates ``*_rate0`` [rad/s]."""
@@ -237,6 +244,7 @@ def tow_model() -> SweepModel:
         # the spatial solve's segments, events and monitor are selects under vmap: one
         # member at a time runs faster (docs/sweeps.md); the planar batch vmaps best
         member_batch=lambda o: 1 if o["variant"] == "spatial" else 0,
+        compiler_options=_compiler_options,
     )
 
 

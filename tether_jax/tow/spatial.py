@@ -56,6 +56,7 @@ import numpy as np
 import optimistix as optx
 from jaxtyping import Array, Bool, Float, Int
 
+from .._compile import CLASSIC_EMITTERS, options_jit
 from .._config import require_x64
 from .._validation import format_range
 from . import _spatial_lean
@@ -217,6 +218,7 @@ class SpatialTow(eqx.Module):
     thrust_along_tether: bool = eqx.field(static=True, default=False)
     thrust_profile: ThrustProfile | None = None
     name: ClassVar[str] = "spatial"
+    compiler_options: ClassVar[dict] = CLASSIC_EMITTERS  # for its programs (_compile)
 
     def __check_init__(self):
         if self.tether not in TETHERS:
@@ -910,7 +912,8 @@ def simulate_spatial(
 
     Called outside any JAX transformation, it compiles its program with
     :data:`COMPILER_OPTIONS` (XLA's classic CPU emitters: 3.4 s to compile instead of 4.7 s,
-    as fast to run); under a caller's ``jit`` or ``vmap``, pass them to that ``jax.jit``.
+    as fast to run); under a caller's ``jit`` or ``vmap``, pass them to that ``jax.jit``
+    (the spatial design problems and sweeps do: :mod:`tether_jax._compile`).
 
     Example:
         >>> import tether_jax as tj
@@ -942,8 +945,7 @@ def simulate_spatial(
     # t_end and the tolerances are traced and `throw` is checked on the result, so new
     # values of any of them reuse the compiled program
     max_segments = max_segments if model.n_segments else 1
-    run = _run_top_level if _top_level() else _run_traced
-    res = run(model, angles0, rates0, stretch0, jnp.asarray(t_end, float), n_out,
+    res = _run(model, angles0, rates0, stretch0, jnp.asarray(t_end, float), n_out,
                jnp.asarray(rtol, float), jnp.asarray(atol, float), max_steps, max_segments,
                adjoint)
     if not throw:
@@ -967,17 +969,9 @@ def simulate_spatial(
     return res
 
 
-# XLA's options for the spatial tow's program (figures: simulate_spatial's docstring and
-# docs/performance.md). Not for the planar tow, whose solve XLA's classic CPU emitters run
-# 1.8x slower. Only XLA's CPU compiler reads the option (untested on a GPU).
-COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
-
-
-def _top_level() -> bool:
-    """Whether no JAX transformation is tracing (JAX's own test for compiler options)."""
-    from jax._src import core  # no public equivalent
-
-    return core.trace_state_clean()
+# XLA's options for the spatial tow's programs (tether_jax._compile; figures:
+# simulate_spatial's docstring and docs/performance.md)
+COMPILER_OPTIONS = CLASSIC_EMITTERS
 
 
 def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, max_segments,
@@ -1020,5 +1014,4 @@ def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, 
     )
 
 
-_run_top_level = eqx.filter_jit(_run, compiler_options=COMPILER_OPTIONS)
-_run_traced = eqx.filter_jit(_run)
+_run = options_jit(_run)
