@@ -257,3 +257,20 @@ def test_bad_member_batch(member_batch):
     with pytest.raises(ValueError, match="`member_batch` must be an integer >= 0"):
         run_sweep(lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)},
                   member_batch=member_batch)
+
+
+def test_compiler_options_give_the_same_results(swept):
+    """``compiler_options`` (XLA's, here the spatial tow's classic CPU emitters) reach the
+    chunk program: the fixture sweep's values to rounding; a malformed option is XLA's
+    error, not ignored."""
+    from tether_jax._compile import CLASSIC_EMITTERS
+
+    res, _, _ = swept
+    other = run_sweep(oscillator_summary, make_batch(), chunk_size=3, progress=False,
+                      compiler_options=CLASSIC_EMITTERS)
+    np.testing.assert_allclose(other.dataset["x_path"].values, res.dataset["x_path"].values,
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(other.dataset["success"].values, res.dataset["success"].values)
+    with pytest.raises(Exception, match="no_such_xla_option"):
+        run_sweep(lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)}, progress=False,
+                  compiler_options={"no_such_xla_option": True})

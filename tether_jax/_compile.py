@@ -4,9 +4,9 @@ CPU emitters.
 XLA's CPU fusion emitters (MLIR-based, the default) are slow to compile the spatial tow's
 solve (its KKT system, events and segment loop); the classic emitters compile it faster
 and run it as fast (docs/performance.md: one solve 4.67 -> 3.36 s to compile, 54.5 / 53.3
-ms to run; the burn design's forward-mode Jacobian, first call 36.4 -> 30.0 s, 96 -> 83
-ms to run). Not for the planar tow, whose solve they run 1.8x slower: the options are
-per program, never process-wide.
+ms to run; the burn design's forward-mode Jacobian, first call 26.3-33.4 -> 23.2-26.1 s,
+103-108 -> 83-93 ms to run). Not for the planar tow, whose solve they run 1.8x slower: the
+options are per program, never process-wide.
 
 JAX takes compiler options for a top-level ``jit`` only: under a caller's trace (``jit``,
 ``vmap``, ``grad``) the plain program is used, and the caller passes the options to its
