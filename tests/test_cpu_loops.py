@@ -57,24 +57,10 @@ def test_flags_are_merged_and_a_user_value_wins(flags, expected):
     assert _config._xla_flags_with_cpu_loops(flags) == expected
 
 
-@pytest.mark.parametrize(
-    "flags, avx512, expected",
-    [
-        ("", True, "--xla_cpu_prefer_vector_width=512"),
-        ("--a=1", True, "--a=1 --xla_cpu_prefer_vector_width=512"),
-        ("--xla_cpu_prefer_vector_width=256", True, "--xla_cpu_prefer_vector_width=256"),
-        ("--a=1", False, "--a=1"),
-    ],
-)
-def test_vector_width_on_avx512_and_a_user_value_wins(flags, avx512, expected):
-    assert _config._xla_flags_with_vector_width(flags, avx512) == expected
-
-
 def test_import_puts_loops_in_one_kernel():
     out = _run(XLA_FLAGS="--xla_force_host_platform_device_count=2")
     assert "one kernel: True" in out and "warned" not in out
     assert f"--xla_force_host_platform_device_count=2 --xla_backend_extra_options={_OPTION}" in out
-    assert ("--xla_cpu_prefer_vector_width=512" in out) == _config._cpu_has_avx512()
 
 
 def test_opt_out_keeps_xla_default():

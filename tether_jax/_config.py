@@ -24,15 +24,6 @@ and the spatial tow. The setting applies to the whole process; a value already i
 ``XLA_FLAGS`` is left alone, and ``TETHER_JAX_KEEP_XLA_LOOPS=1`` set before the import
 keeps XLA's default. Imported after JAX's first computation, tether_jax cannot change it
 and warns.
-
-XLA's vector width: on a CPU with AVX-512, tether_jax also adds
-``--xla_cpu_prefer_vector_width=512`` to ``XLA_FLAGS`` (XLA's default is 256 bits). A
-vmapped batch is a loop over members that XLA vectorises; with 512-bit vectors the
-planar tow's 1024-member batch (``bench_tow.py``'s, 2 XLA host devices, an AMD EPYC with
-AVX-512, three alternating processes each) ran at 11090-11669 instead of 9423-9493
-trajectories/s at rtol 1e-6 and 4064-4087 instead of 2943-3387 at 1e-10; one solve and
-the chain (one member at a time) within the noise. A value already in ``XLA_FLAGS`` is
-left alone (``--xla_cpu_prefer_vector_width=256`` keeps XLA's default).
 """
 
 import os
@@ -45,7 +36,6 @@ if os.environ.get("TETHER_JAX_NO_X64", "") != "1":
 
 _LOOP_OPTION = "xla_cpu_small_while_loop_byte_threshold"
 _LOOP_BYTES = 1_000_000_000
-_VECTOR_FLAG = "--xla_cpu_prefer_vector_width"
 
 
 def _xla_flags_with_cpu_loops(flags: str) -> str:
@@ -65,52 +55,28 @@ def _xla_flags_with_cpu_loops(flags: str) -> str:
     return " ".join(tokens)
 
 
-def _xla_flags_with_vector_width(flags: str, avx512: bool) -> str:
-    """``flags`` with :data:`_VECTOR_FLAG` ``=512`` added on a CPU with AVX-512 (unchanged
-    where the flag is already there, or without AVX-512)."""
-    if not avx512 or _VECTOR_FLAG in flags:
-        return flags
-    return f"{flags} {_VECTOR_FLAG}=512".strip()
-
-
-def _cpu_has_avx512() -> bool:
-    """Whether the CPU has AVX-512 (``avx512f`` in ``/proc/cpuinfo``; False elsewhere)."""
-    try:
-        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
-            for line in f:
-                if line.startswith("flags"):
-                    return "avx512f" in line.split(":", 1)[-1].split()
-    except OSError:
-        pass
-    return False
-
-
-def _set_xla_flags() -> None:
+def _set_cpu_loops() -> None:
+    if os.environ.get("TETHER_JAX_KEEP_XLA_LOOPS", "") == "1":
+        return
     flags = os.environ.get("XLA_FLAGS", "")
-    new = flags
-    if os.environ.get("TETHER_JAX_KEEP_XLA_LOOPS", "") != "1":
-        new = _xla_flags_with_cpu_loops(new)
-    loops_missing = new != flags
-    new = _xla_flags_with_vector_width(new, _cpu_has_avx512())
-    if new == flags:
+    if _LOOP_OPTION in flags:
         return
     from jax._src import xla_bridge
 
     if xla_bridge.backends_are_initialized():
-        if loops_missing:
-            warnings.warn(
-                "tether_jax was imported after JAX's first computation, so it could not set "
-                f"XLA's {_LOOP_OPTION}: ODE solves on CPU run 2-7x slower. Import tether_jax "
-                "before computing with JAX (or put "
-                f"--xla_backend_extra_options={_LOOP_OPTION}={_LOOP_BYTES} in XLA_FLAGS).",
-                RuntimeWarning,
-                stacklevel=3,
-            )
+        warnings.warn(
+            "tether_jax was imported after JAX's first computation, so it could not set "
+            f"XLA's {_LOOP_OPTION}: ODE solves on CPU run 2-7x slower. Import tether_jax "
+            "before computing with JAX (or put "
+            f"--xla_backend_extra_options={_LOOP_OPTION}={_LOOP_BYTES} in XLA_FLAGS).",
+            RuntimeWarning,
+            stacklevel=3,
+        )
         return
-    os.environ["XLA_FLAGS"] = new
+    os.environ["XLA_FLAGS"] = _xla_flags_with_cpu_loops(flags)
 
 
-_set_xla_flags()
+_set_cpu_loops()
 
 
 def require_x64() -> None:
