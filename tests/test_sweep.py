@@ -9,6 +9,7 @@ import pytest
 import xarray as xr
 from jaxtyping import Array, Float
 
+from tether_jax._compile import CLASSIC_EMITTERS
 from tether_jax.solve import integrate
 from tether_jax.studies import (
     MEMBER,
@@ -240,13 +241,16 @@ def test_bad_format():
         run_sweep(lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)}, format="hdf5")
 
 
-@pytest.mark.parametrize("member_batch", [1, 2, 5])
-def test_member_batch_maps_members_with_the_same_results(swept, member_batch):
-    """``member_batch`` (lax.map, k members at a time) against the vmapped fixture sweep:
-    same values to rounding, failures included (a batch larger than a chunk is clipped)."""
+@pytest.mark.parametrize("kwargs", [{"member_batch": 1}, {"member_batch": 2},
+                                    {"member_batch": 5},
+                                    {"compiler_options": CLASSIC_EMITTERS}])
+def test_member_batch_and_compiler_options_give_the_same_results(swept, kwargs):
+    """``member_batch`` (lax.map, k members at a time) and ``compiler_options`` (XLA's,
+    here the spatial tow's classic CPU emitters) against the vmapped fixture sweep: same
+    values to rounding, failures included (a batch larger than a chunk is clipped)."""
     res, _, _ = swept
     other = run_sweep(oscillator_summary, make_batch(), chunk_size=3, progress=False,
-                      member_batch=member_batch)
+                      **kwargs)
     np.testing.assert_allclose(other.dataset["x_path"].values, res.dataset["x_path"].values,
                                rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(other.dataset["success"].values, res.dataset["success"].values)
@@ -259,18 +263,8 @@ def test_bad_member_batch(member_batch):
                   member_batch=member_batch)
 
 
-def test_compiler_options_give_the_same_results(swept):
-    """``compiler_options`` (XLA's, here the spatial tow's classic CPU emitters) reach the
-    chunk program: the fixture sweep's values to rounding; a malformed option is XLA's
-    error, not ignored."""
-    from tether_jax._compile import CLASSIC_EMITTERS
-
-    res, _, _ = swept
-    other = run_sweep(oscillator_summary, make_batch(), chunk_size=3, progress=False,
-                      compiler_options=CLASSIC_EMITTERS)
-    np.testing.assert_allclose(other.dataset["x_path"].values, res.dataset["x_path"].values,
-                               rtol=1e-12, atol=1e-12)
-    np.testing.assert_array_equal(other.dataset["success"].values, res.dataset["success"].values)
+def test_unknown_compiler_option_is_xla_error():
+    """A malformed ``compiler_options`` entry reaches XLA and fails there, not ignored."""
     with pytest.raises(Exception, match="no_such_xla_option"):
         run_sweep(lambda m: {"success": m["a"] > 0}, {"a": jnp.ones(2)}, progress=False,
                   compiler_options={"no_such_xla_option": True})
