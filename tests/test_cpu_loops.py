@@ -72,3 +72,18 @@ def test_import_after_first_computation_warns():
     out = _run(EARLY_JAX="1")
     assert "warned:" in out and "before computing with JAX" in out
     assert "one kernel: False" in out
+
+
+def test_vectorised_arctangent_is_right_under_our_flags():
+    """The XLA flags tether_jax sets keep vectorised elementary functions right. Guard for
+    the vector width: ``--xla_cpu_prefer_vector_width=512`` (tried, docs/performance.md)
+    miscompiled ``jnp.arctan`` on AVX-512 (jaxlib 0.10.2: off by 1.5 rad on 60 values),
+    which zeroed the deploy design's libration samples."""
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    f = jax.jit(jnp.arctan)
+    for n in (9, 12, 60, 64, 129):
+        q = np.linspace(-9.0, 30.0, n)
+        np.testing.assert_allclose(np.asarray(f(q)), np.arctan(q), rtol=1e-15, atol=1e-16)
