@@ -974,6 +974,7 @@ def simulate_spatial(
 COMPILER_OPTIONS = CLASSIC_EMITTERS
 
 
+@options_jit  # the spatial tow's compiler options at the top level (_compile)
 def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, max_segments,
          adjoint):
     ts = jnp.linspace(0.0, t_end, n_out)
@@ -1012,6 +1013,3 @@ def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, 
         segment_taut=taut, segment_max_tension=segT,
         num_segments=jnp.sum(jnp.isfinite(t0s)), success=success, num_steps=nsteps,
     )
-
-
-_run = options_jit(_run)
