@@ -9,7 +9,7 @@ error is read off by log-log interpolation along the ladder. Same process, in or
 - JAX batch: ``--batch`` members, each with one common velocity change for all points
   (it keeps every segment's stretching rate zero, so the velocity constraints hold),
   sharded over all local devices (``shard_map`` over a 1-D mesh, as
-  :mod:`tether_jax.studies.sweep` does; on CPU one XLA host device per core, set here
+  :func:`tether_jax.studies.run_sweep` does; on CPU one XLA host device per core, set here
   through ``XLA_FLAGS`` unless given), each device mapping its members ``MAP_BATCH`` at
   a time (``jax.lax.map``; 0: all at once, i.e. ``vmap``) with the solvers of
   ``--batch-configs`` (``dopri8_unrolled`` is the vmap-friendly Dopri8); at the loosest
@@ -58,7 +58,7 @@ from tether_jax.tether import (  # noqa: E402
     default_environment,
     paper_deployed,
 )
-from tether_jax.tether._deploy import simulate_chain  # noqa: E402
+from tether_jax.tether import simulate_chain  # noqa: E402
 
 T_ORBIT = 5410.0
 

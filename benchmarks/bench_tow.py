@@ -123,8 +123,8 @@ def heyoka_system(params, model="paper"):
     """The lean equations of ``model`` as a heyoka system (list of ``(var, rhs)``)."""
     import heyoka as hy
 
-    from tether_jax.tow import _lean
-    from tether_jax.tow.params import PARAM_NAMES
+    from tether_jax.tow.planar import _lean
+    from tether_jax.tow import PARAM_NAMES
 
     def fn(h, m):  # numbers (parameter-only subexpressions) stay numbers
         return lambda a: m(a) if isinstance(a, (int, float)) else h(a)
@@ -288,7 +288,8 @@ def main(argv=None):
 
     if a.cpu_threads:
         tj.set_cpu_threads(a.cpu_threads)
-    from tether_jax.tow import TowParams, _lean
+    from tether_jax.tow import TowParams
+from tether_jax.tow.planar import _lean
 
     if a.gradient_only:
         out = _gradient(a.repeats, a.gradient_reverse)

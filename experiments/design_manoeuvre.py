@@ -33,9 +33,9 @@ import numpy as np
 from _common import design_parser, jsonable, output_dir
 
 import tether_jax  # noqa: F401  (float64)
-from tether_jax.design import manoeuvre as mn
-from tether_jax.design import shapers as sh
-from tether_jax.tow.thrust import ThrustProfile
+from tether_jax.design import burn as mn
+from tether_jax.design import burn as sh
+from tether_jax.tow import ThrustProfile
 
 
 def main(argv=None):

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from tether_jax.cli import main as cli_main
-from tether_jax.design import manoeuvre as mn
-from tether_jax.design import shapers as sh
-from tether_jax.design._optim import Evaluation
-from tether_jax.tow.thrust import ThrustProfile
+from tether_jax.design import burn as mn
+from tether_jax.design import burn as sh
+from tether_jax.design import Evaluation
+from tether_jax.tow import ThrustProfile
 
 
 def _residual(A, t, w, z, power=0):
@@ -179,7 +179,7 @@ class _Quadratic(eqx.Module):
 def test_polish_converges_on_an_analytic_problem():
     """From a zero multiplier: the rounds of the method of multipliers find the active
     constraint's multiplier (2 (2 - 1.5) = 1) and the constrained optimum."""
-    from tether_jax.design._optim import Box
+    from tether_jax.design import Box
     box = Box(("a", "b"), [0.0, 0.0], [3.0, 5.0], (False, False))
     out = mn.polish(_Quadratic(), box, jnp.array([0.8, 1.0]), np.zeros(1), scale=1.0,
                     penalty=20.0, iterations=15, rounds=4)
@@ -190,7 +190,7 @@ def test_polish_converges_on_an_analytic_problem():
 
 
 def test_star_grid_verdict_on_an_analytic_problem():
-    from tether_jax.design._optim import Box
+    from tether_jax.design import Box
     box = Box(("a", "b"), [0.0, 0.0], [3.0, 5.0], (False, False))
     at = mn.star_grid(_Quadratic(), box, np.array([1.5, 2.25]))
     assert at["confirmed"] and at["members"] == 5 and at["centre_feasible"]
@@ -202,7 +202,7 @@ def test_star_grid_verdict_on_an_analytic_problem():
 def test_refine_restarts_from_candidates_and_grid_neighbours():
     """refine_burn: a lower candidate first, then polish restarts from the star grid's
     lower neighbour until the grid confirms, never more than `restarts`, never uphill."""
-    from tether_jax.design._optim import Box
+    from tether_jax.design import Box
     box = Box(("a", "b"), [0.0, 0.0], [3.0, 5.0], (False, False))
     prob = _Quadratic()
 

@@ -23,7 +23,7 @@ from tether_jax.design import (
     smooth_step,
     tow_start_design,
 )
-from tether_jax.design.tow import _batch_runs
+from tether_jax.design.tow._problem import _batch_runs
 from tether_jax.tow import TowParams, simulate
 
 SHORT = dict(horizon=300.0, n_out=31)  # a few theta/phi periods: cheap, still nonlinear

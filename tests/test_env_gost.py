@@ -59,7 +59,7 @@ def test_k4_kp_factor_matches_tables_10_and_11():
         rows = np.array([[_num(x) for x in r] for r in _read(GOST_DIR / name)])
         for j, f0 in enumerate(F0S):
             atm = env.GOSTAtmosphere(f107=f0, f81=f0, kp=rows[:, 0], kp_3hour=flag)
-            from tether_jax.environment.gost import _KP_3H, _KP_DAILY, _horner
+            from tether_jax.environment._gost import _KP_3H, _KP_DAILY, _horner
 
             coef = jnp.asarray((_KP_3H if flag else _KP_DAILY)[j])
             np.testing.assert_allclose(_horner(coef, atm.kp), rows[:, 1 + j], atol=1.5e-3)
@@ -89,7 +89,7 @@ def test_reference_values_night_and_bulge():
 
 def _day_with_zero_a() -> float:
     """A day of year where the semi-annual factor A(d) crosses zero (bisection)."""
-    from tether_jax.environment.gost import _A, _horner
+    from tether_jax.environment._gost import _A, _horner
 
     lo, hi = 1.0, 60.0
     f = lambda d: float(_horner(jnp.asarray(_A), jnp.asarray(d)))

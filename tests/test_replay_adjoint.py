@@ -1,4 +1,4 @@
-"""The replay adjoint (tether_jax._replay_adjoint): gradients against diffrax's recursive
+"""The replay adjoint (tether_jax.solve.ReplayAdjoint): gradients against diffrax's recursive
 checkpointing and finite differences; jit, vmap, errors."""
 
 import equinox as eqx

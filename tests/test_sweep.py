@@ -9,7 +9,7 @@ import pytest
 import xarray as xr
 from jaxtyping import Array, Float
 
-from tether_jax._compile import CLASSIC_EMITTERS
+from tether_jax._xla import CLASSIC_EMITTERS
 from tether_jax.solve import integrate
 from tether_jax.studies import (
     MEMBER,
@@ -20,7 +20,7 @@ from tether_jax.studies import (
     stack_members,
     unstack_members,
 )
-from tether_jax.studies.models import oscillator_exact, oscillator_vector_field
+from tether_jax.studies._models import oscillator_exact, oscillator_vector_field
 
 T_END = 10.0
 TRACES = {"n": 0}

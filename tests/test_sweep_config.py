@@ -146,14 +146,14 @@ def test_models_choose_their_member_batch():
     """The TOML models' default ``member_batch`` (run_config without one): one member at a
     time for the spatial tow and the deployment, vmap for the planar tow and the
     oscillator; and their compiler options."""
-    from tether_jax.studies.models import get_model
+    from tether_jax.studies._models import get_model
 
     tow = get_model("tow")
     assert tow.member_batch({"variant": "spatial"}) == 1
     assert tow.member_batch({"variant": "paper"}) == 0
     assert get_model("deploy").member_batch({}) == 1
     assert get_model("oscillator").member_batch is None
-    # and their XLA options: the spatial tow's (tether_jax._compile), else XLA's defaults
+    # and their XLA options: the spatial tow's (tether_jax._xla), else XLA's defaults
     from tether_jax.tow.spatial import COMPILER_OPTIONS
 
     assert tow.compiler_options({"variant": "spatial"}) == COMPILER_OPTIONS

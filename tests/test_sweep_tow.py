@@ -68,7 +68,7 @@ def test_tow_sweep_thrust_profile():
     import jax.numpy as jnp
 
     from tether_jax.tow import TowParams, simulate
-    from tether_jax.tow.thrust import ThrustProfile
+    from tether_jax.tow import ThrustProfile
 
     cfg = parse_config({
         "sweep": {"model": "tow"},

@@ -138,7 +138,7 @@ def test_unrolled_dopri8_step_equals_diffrax():
     # same tableau: one step's solution, error estimate and dense output agree to rounding
     import diffrax as dfx
 
-    from tether_jax._unrolled_rk import UnrolledERK
+    from tether_jax.solve import UnrolledERK
 
     def vf(t, y, args):
         r = y["r"]

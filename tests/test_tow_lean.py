@@ -23,9 +23,10 @@ import numpy as np
 import pytest
 
 import tether_jax as tj
-from tether_jax.tow import TowParams, _lean
-from tether_jax.tow.models import MODELS
-from tether_jax.tow.params import PARAM_NAMES
+from tether_jax.tow import TowParams
+from tether_jax.tow.planar import _lean
+from tether_jax.tow.planar import MODELS
+from tether_jax.tow import PARAM_NAMES
 
 MODEL_NAMES = tuple(MODELS)
 
@@ -186,8 +187,8 @@ def test_batched_layout_same_trajectories_under_vmap():
 @pytest.mark.slow
 def test_generated_file_is_current():
     pytest.importorskip("sympy")
-    from tether_jax.tow import _generate
+    from tether_jax.tow.planar import _generate
 
     assert _generate.source() == open(_lean.__file__).read(), (
-        "tether_jax/tow/_lean.py is stale: run `python -m tether_jax.tow._generate`"
+        "tether_jax/tow/planar/_lean.py is stale: run `python -m tether_jax.tow.planar._generate`"
     )

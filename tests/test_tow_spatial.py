@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 import tether_jax as tj
-from tether_jax import lagrangian as lg
+from tether_jax import mechanics as lg
 from tether_jax.tow import SpatialTow, TetherLine, TowParams, simulate_spatial
 from tether_jax.tow.spatial import quaternion_matrix
-from tether_jax.tow.thrust import ThrustProfile
+from tether_jax.tow import ThrustProfile
 
 CASE1 = TowParams(l1=30.0, F=2.0)
 A0 = [0.1, 0.3, 0.0, 0.0, 0.0]  # the paper's case: theta0 = 0.1, alpha0 = 0.3, in the plane
@@ -308,13 +308,13 @@ def test_out_of_plane_start_leaves_the_plane(rigid_paper):
 
 def test_compiler_options_only_at_the_top_level():
     """The spatial tow's programs compile with XLA's classic CPU emitters
-    (``tether_jax._compile``): the model, the burn scenario and problem, and the spatial
+    (``tether_jax._xla``): the model, the burn scenario and problem, and the spatial
     tow design ask for them, the planar design does not; ``options_jit`` uses them at the
     top level only (under a caller's trace JAX refuses compiler options) and computes the
     same either way."""
     from tether_jax import design
-    from tether_jax._compile import CLASSIC_EMITTERS, options_jit, top_level
-    from tether_jax.design import manoeuvre as mn
+    from tether_jax._xla import CLASSIC_EMITTERS, options_jit, top_level
+    from tether_jax.design import burn as mn
     from tether_jax.tow.spatial import COMPILER_OPTIONS, SpatialTow
 
     seen = []
@@ -414,7 +414,7 @@ def test_simulate_vmaps_elastic_through_slack():
 
 
 def test_frequencies_rigid_in_plane_equal_planar():
-    from tether_jax.tow.spatial_analysis import spatial_frequencies
+    from tether_jax.tow.spatial import spatial_frequencies
 
     planar = np.asarray(tj.tow.omega_squared(CASE1))
     r = spatial_frequencies(CASE1)
@@ -427,7 +427,7 @@ def test_frequencies_rigid_in_plane_equal_planar():
 
 @pytest.mark.slow
 def test_frequencies_elastic_longitudinal():
-    from tether_jax.tow.spatial_analysis import spatial_frequencies
+    from tether_jax.tow.spatial import spatial_frequencies
 
     e = spatial_frequencies(CASE1, TetherLine(EA=1e5), "elastic")
     k = 1e5 / 30.0

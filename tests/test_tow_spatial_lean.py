@@ -23,7 +23,8 @@ import numpy as np
 import pytest
 
 import tether_jax  # noqa: F401  (float64)
-from tether_jax.tow import TowParams, _spatial_lean
+from tether_jax.tow import TowParams
+from tether_jax.tow.spatial import _lean as _spatial_lean
 from tether_jax.tow.spatial import SpatialTow, TetherLine
 
 TABLE1 = TowParams(l1=30.0, F=2.0)
@@ -128,8 +129,8 @@ def test_beads_have_no_lean_equations():
 @pytest.mark.slow
 def test_generated_file_is_current():
     pytest.importorskip("sympy")
-    from tether_jax.tow import _spatial_generate
+    from tether_jax.tow.spatial import _generate as _spatial_generate
 
     assert _spatial_generate.source() == open(_spatial_lean.__file__).read(), (
-        "tether_jax/tow/_spatial_lean.py is stale: run `python -m tether_jax.tow._spatial_generate`"
+        "tether_jax/tow/spatial/_lean.py is stale: run `python -m tether_jax.tow.spatial._generate`"
     )

@@ -1,4 +1,4 @@
-"""The piecewise-linear thrust profile (tether_jax.tow.thrust): values, impulse, the
+"""The piecewise-linear thrust profile (tether_jax.tow.ThrustProfile): values, impulse, the
 smooth ramp expressed as one, gradients in knots and times, jit/vmap, bad input."""
 
 import jax
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tether_jax.design import ThrustRamp
-from tether_jax.tow.thrust import ThrustProfile
+from tether_jax.tow import ThrustProfile
 
 PROFILE = ThrustProfile([20.0, 100.0, 250.0, 400.0], [0.5, 2.0, 2.0, 0.2])
 

@@ -1,12 +1,14 @@
 """tether_jax: a differentiable JAX simulator of space tether systems.
 
-Two physics cores share the mechanics (:mod:`tether_jax.lagrangian`), the solver
+Two physics cores share the mechanics (:mod:`tether_jax.mechanics`), the solver
 wrapper (:mod:`tether_jax.solve`) and the orbital environment
 (:mod:`tether_jax.environment`):
 
-- :mod:`tether_jax.tow`: a tug towing a rigid debris with fuel slosh on a tether;
+- :mod:`tether_jax.tow`: a tug towing a rigid debris with fuel slosh on a tether
+  (planar and spatial);
 - :mod:`tether_jax.tether`: deployment of a massive tether as N beads;
-- :mod:`tether_jax.studies`: sweeps, dispersions and gradient-based design.
+- :mod:`tether_jax.studies`: sweeps, dispersions and statistics;
+- :mod:`tether_jax.design`: gradient-based design of the tow, the deployment and the burn.
 
 Importing the package enables float64 in JAX (see :mod:`tether_jax._config`). The
 subpackages are imported on first access (``tether_jax.tow`` etc.).
@@ -22,7 +24,9 @@ from .solve import integrate as integrate
 
 __version__ = "0.1.0"
 
-_SUBPACKAGES = ("environment", "tether", "tow", "studies", "lagrangian", "plotting")
+_SUBPACKAGES = (
+    "environment", "tether", "tow", "studies", "design", "solve", "mechanics", "lagrangian",
+)
 
 
 def __getattr__(name):

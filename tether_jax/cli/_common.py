@@ -8,7 +8,7 @@ import os
 import sys
 from typing import Any, NoReturn
 
-from .._validation import format_range
+from .._misc import format_range
 
 
 class CliError(Exception):

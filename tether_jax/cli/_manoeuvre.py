@@ -6,7 +6,7 @@ frequencies) and a gradient-designed free profile (``--steps`` Adam steps, defau
 then a BFGS polish and at most ``--grid-restarts K`` polish restarts from a lower
 neighbour of the star grid, default 3; ``--robust K``: also over K fuel masses and fills)
 are each re-simulated and reported with the ``tow simulate`` arguments that reproduce
-them (:mod:`tether_jax.design.manoeuvre`).
+them (:mod:`tether_jax.design.burn`).
 """
 
 from ._common import CliError, check_size, emit_json, finite_float, progress_callback
@@ -74,7 +74,7 @@ def run(args) -> int:
     check_size("--steps", steps, 1, lambda k: 4096 * k)
     check_size("--robust", max(args.robust, 1), 1, lambda m: 2**24 * m)
 
-    from ..design import manoeuvre as mn
+    from ..design import burn as mn
 
     F_max = 10.0 if args.max_thrust is None else args.max_thrust
     kw = {"min_tension": 0.5 if args.min_tension is None else args.min_tension,

@@ -285,7 +285,7 @@ def _finish(args, out, title):
             raise CliError(f"--out: cannot create {args.out!r}: {e.strerror}") from None
         with open(os.path.join(args.out, "result.json"), "w", encoding="utf-8") as fh:
             json.dump(_jsonable(out), fh)
-        from ..tether._diagnostics import Diagnostics
+        from ..tether import Diagnostics
         from ..tether.plotting import plot_diagnostics
 
         # rebuild the diagnostics from the JSON fields (density, length_law and num_points

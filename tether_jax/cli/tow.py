@@ -37,7 +37,7 @@ def _add_param_args(p: argparse.ArgumentParser) -> None:
 
 
 def _params(args):
-    from ..tow.params import BOUNDS, TowParams
+    from ..tow import PARAM_BOUNDS, TowParams
 
     values: dict[str, float] = {}
     if args.params:
@@ -59,13 +59,13 @@ def _params(args):
         if v is not None:
             values[k] = v
     for k, v in values.items():
-        lo, lo_open, hi, what = BOUNDS[k]
+        lo, lo_open, hi, what = PARAM_BOUNDS[k]
         check_range(f"{k} ({what})", v, lo, hi, lo_open=lo_open)
     return TowParams(**values)
 
 
 def _equilibria(args) -> int:
-    from ..tow.analysis import critical_length, equilibria
+    from ..tow.planar import critical_length, equilibria
 
     p = _params(args)
     out = {"model": args.model, "critical_length": float(critical_length(p, args.model))}
@@ -87,7 +87,7 @@ def _equilibria(args) -> int:
 def _frequencies(args) -> int:
     import numpy as np
 
-    from ..tow.analysis import linearise, omega_squared
+    from ..tow.planar import linearise, omega_squared
 
     p = _params(args)
     if args.model == "spatial":
@@ -114,12 +114,12 @@ def _frequencies(args) -> int:
 
 
 def _thrust_profile(args):
-    """The ``--thrust-profile`` file as a :class:`~tether_jax.tow.thrust.ThrustProfile`
+    """The ``--thrust-profile`` file as a :class:`~tether_jax.tow.ThrustProfile`
     (``None`` without one); it replaces the constant thrust, so ``--F`` or ``F`` in
     ``--params`` with it is an error."""
     if args.thrust_profile is None:
         return None
-    from ..tow.thrust import ThrustProfile
+    from ..tow import ThrustProfile
 
     if args.p_F is not None or (args.params and "F" in load_json_object(args.params)):
         raise CliError("--thrust-profile replaces the constant thrust: give it without --F "
@@ -138,7 +138,7 @@ def _thrust_profile(args):
 def _simulate(args) -> int:
     import numpy as np
 
-    from ..tow.simulate import simulate
+    from ..tow.planar import simulate
 
     p = _params(args)
     check_range("--t-end", args.t_end, 0.0, None, lo_open=True)
@@ -189,7 +189,7 @@ def _simulate(args) -> int:
             w = csv.writer(fh)
             w.writerow([f"{c}" for c in cols])
             w.writerows(np.column_stack([np.asarray(out[c]) for c in cols]).tolist())
-        from ..plotting import plot_tow
+        from ..tow.plotting import plot_tow
 
         fig, _ = plot_tow(
             res, title=f"{args.model} model, l1={float(p.l1):g} m, F={float(p.F):g} N"

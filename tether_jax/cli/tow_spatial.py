@@ -74,7 +74,7 @@ def line_from(args, file_values: dict):
 def frequencies(args, p, file_values) -> int:
     import numpy as np
 
-    from ..tow.spatial_analysis import spatial_frequencies
+    from ..tow.spatial import spatial_frequencies
 
     line = line_from(args, file_values)
     tether, gravity = args.tether or "rigid", args.gravity or "paper"

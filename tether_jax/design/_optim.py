@@ -25,7 +25,7 @@ import numpy as np
 import optax
 from jaxtyping import Array, Bool, Float
 
-from .._compile import options_jit
+from .._xla import options_jit
 
 
 class Box(eqx.Module):

@@ -7,7 +7,7 @@ evaluated at Earth-fixed (ECEF) positions of shape ``(..., 3)``; heights are geo
 ``docs/environment.md``.
 """
 
-from .atmosphere import (
+from ._atmosphere import (
     AbstractAtmosphere as AbstractAtmosphere,
     drag_acceleration as drag_acceleration,
     ExponentialAtmosphere as ExponentialAtmosphere,
@@ -15,8 +15,8 @@ from .atmosphere import (
     PiecewiseExponentialAtmosphere as PiecewiseExponentialAtmosphere,
     vallado_atmosphere as vallado_atmosphere,
 )
-from .combined import OrbitalEnvironment as OrbitalEnvironment
-from .frames import (
+from ._combined import OrbitalEnvironment as OrbitalEnvironment
+from ._frames import (
     day_of_year as day_of_year,
     EARTH_ROTATION_RATE as EARTH_ROTATION_RATE,
     earth_rotation_angle as earth_rotation_angle,
@@ -34,21 +34,21 @@ from .frames import (
     WGS84_A as WGS84_A,
     WGS84_F as WGS84_F,
 )
-from .gost import (
+from ._gost import (
     ap_to_kp as ap_to_kp,
     GOST_MAX_HEIGHT as GOST_MAX_HEIGHT,
     GOST_MIN_HEIGHT as GOST_MIN_HEIGHT,
     GOSTAtmosphere as GOSTAtmosphere,
     kp_to_ap as kp_to_ap,
 )
-from .gravity import (
+from ._gravity import (
     AbstractGravity as AbstractGravity,
     J2Gravity as J2Gravity,
     PointMassGravity as PointMassGravity,
     SphericalHarmonicGravity as SphericalHarmonicGravity,
 )
-from .gravity_field import egm96 as egm96, GravityField as GravityField, load_gfc as load_gfc
-from .sun import (
+from ._gravity_field import egm96 as egm96, GravityField as GravityField, load_gfc as load_gfc
+from ._sun import (
     AU as AU,
     sun_direction_eci as sun_direction_eci,
     sun_direction_mod as sun_direction_mod,

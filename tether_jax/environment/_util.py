@@ -1,17 +1,10 @@
 """Small private helpers shared by the environment modules."""
 
-import jax
 import numpy as np
 
+from .._misc import concrete as concrete
 
-def concrete(x) -> np.ndarray | None:
-    """``x`` as a NumPy array when its value is known (not a tracer), else ``None``."""
-    if isinstance(x, jax.core.Tracer):
-        return None
-    try:
-        return np.asarray(x)
-    except Exception:  # abstract values of any other kind
-        return None
+
 
 
 def check_positive(name: str, x) -> None:

@@ -1,39 +1,40 @@
-"""Studies on top of the models: sweeps, dispersions, gradient-based design.
+"""Studies on top of the models: sweeps, dispersions, statistics.
 
-Sweeps (:mod:`tether_jax.studies.sweep`) evaluate one per-member function over a batch of
-parameter sets, chunked, sharded over every JAX device, resumable from an output folder,
-with results as an :class:`xarray.Dataset`. TOML configs (:mod:`tether_jax.studies.config`)
-drive them from the command line: ``tether-jax sweep CONFIG.toml [--out DIR]``.
+Sweeps (:func:`run_sweep`) evaluate one per-member function over a batch of parameter
+sets, chunked, sharded over every JAX device, resumable from an output folder, with
+results as an :class:`xarray.Dataset`. TOML configs (:func:`load_config`,
+:func:`run_config`) drive them from the command line: ``tether-jax sweep CONFIG.toml
+[--out DIR]``; the models a config names are registered with :func:`register_model`
+(built in: ``oscillator``, ``tow``, ``deploy``). Gradient-based design is
+:mod:`tether_jax.design`.
 """
 
-from . import deploy as _deploy  # noqa: F401  (registers the "deploy" sweep model)
-from . import tow as _tow  # noqa: F401  (registers the "tow" sweep model)
-from .config import SweepConfig as SweepConfig
-from .config import SweepConfigError as SweepConfigError
-from .config import load_config as load_config
-from .config import parse_config as parse_config
-from .config import run_config as run_config
-from .dispersions import AbstractDistribution as AbstractDistribution
-from .dispersions import Fixed as Fixed
-from .dispersions import LogNormal as LogNormal
-from .dispersions import Normal as Normal
-from .dispersions import TruncatedNormal as TruncatedNormal
-from .dispersions import Uniform as Uniform
-from .dispersions import distribution_from_dict as distribution_from_dict
-from .dispersions import draw as draw
-from .dispersions import grid as grid
-from .models import Option as Option
-from .models import SweepModel as SweepModel
-from .models import get_model as get_model
-from .models import model_names as model_names
-from .models import register_model as register_model
-from .statistics import running_proportion as running_proportion
-from .statistics import wilson_interval as wilson_interval
-from .sweep import MEMBER as MEMBER
-from .sweep import SweepMismatchError as SweepMismatchError
-from .sweep import SweepResult as SweepResult
-from .sweep import failed_members as failed_members
-from .sweep import load_sweep as load_sweep
-from .sweep import run_sweep as run_sweep
-from .sweep import stack_members as stack_members
-from .sweep import unstack_members as unstack_members
+from ._config import SweepConfig as SweepConfig
+from ._config import SweepConfigError as SweepConfigError
+from ._config import load_config as load_config
+from ._config import parse_config as parse_config
+from ._config import run_config as run_config
+from ._dispersions import AbstractDistribution as AbstractDistribution
+from ._dispersions import Fixed as Fixed
+from ._dispersions import LogNormal as LogNormal
+from ._dispersions import Normal as Normal
+from ._dispersions import TruncatedNormal as TruncatedNormal
+from ._dispersions import Uniform as Uniform
+from ._dispersions import distribution_from_dict as distribution_from_dict
+from ._dispersions import draw as draw
+from ._dispersions import grid as grid
+from ._models import Option as Option
+from ._models import SweepModel as SweepModel
+from ._models import get_model as get_model
+from ._models import model_names as model_names
+from ._models import register_model as register_model
+from ._statistics import running_proportion as running_proportion
+from ._statistics import wilson_interval as wilson_interval
+from ._sweep import MEMBER as MEMBER
+from ._sweep import SweepMismatchError as SweepMismatchError
+from ._sweep import SweepResult as SweepResult
+from ._sweep import failed_members as failed_members
+from ._sweep import load_sweep as load_sweep
+from ._sweep import run_sweep as run_sweep
+from ._sweep import stack_members as stack_members
+from ._sweep import unstack_members as unstack_members

@@ -21,6 +21,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
+from .._misc import concrete_float
 from ..environment import EARTH_ROTATION_RATE, PointMassGravity, eci_to_ecef
 from ._laws import AbstractDeploymentLaw, LawPhase
 from ._tension import solve_tridiagonal
@@ -97,8 +98,8 @@ class TetherSystem(eqx.Module):
         _check_positive("insertion_offset (lambda)", self.insertion_offset)
         if self.num_points > 2:
             _check_positive("tether_mass", self.tether_mass)
-            m = _maybe_float(self.satellite_mass)
-            mt = _maybe_float(self.tether_mass)
+            m = concrete_float(self.satellite_mass)
+            mt = concrete_float(self.tether_mass)
             if m is not None and mt is not None and not mt < m:
                 raise ValueError(f"tether_mass must be < satellite_mass, got {mt:g} >= {m:g}")
         else:
@@ -126,15 +127,10 @@ class TetherSystem(eqx.Module):
         )
 
 
-def _maybe_float(x):
-    try:
-        return float(x)
-    except Exception:
-        return None
 
 
 def _check_positive(name, value, allow_zero=False):
-    v = _maybe_float(value)
+    v = concrete_float(value)
     if v is None:
         return
     ok = (v >= 0) if allow_zero else (v > 0)

@@ -15,8 +15,9 @@ import abc
 
 import equinox as eqx
 import jax.numpy as jnp
-import numpy as np
 from jaxtyping import Array, Float
+
+from .._misc import concrete_float
 
 
 class LawPhase(eqx.Module):
@@ -26,12 +27,6 @@ class LawPhase(eqx.Module):
     l1: Float[Array, ""] = eqx.field(converter=jnp.asarray)
 
 
-def _concrete(x) -> float | None:
-    """``float(x)`` when ``x`` is a concrete value, ``None`` for tracers."""
-    try:
-        return float(np.asarray(x))
-    except Exception:  # a tracer
-        return None
 
 
 def _cruise(t, t1, l1, v1, w1, l4):
@@ -175,8 +170,8 @@ class TensionLaw(AbstractDeploymentLaw):
         _check("l0", self.l0, lambda x: x > 0, "must be > 0")
         _check("v1", self.v1, lambda x: x > 0, "must be > 0")
         _check("w1", self.w1, lambda x: x < 0, "must be < 0 (braking)")
-        l3 = _concrete(self.l4 + self.v1 * self.v1 / (2.0 * self.w1))
-        l2 = _concrete(self.l2)
+        l3 = concrete_float(self.l4 + self.v1 * self.v1 / (2.0 * self.w1))
+        l2 = concrete_float(self.l2)
         if l3 is not None and l2 is not None and not l3 > l2:
             raise ValueError(
                 f"inconsistent law (23): l3 = l4 + v1^2/(2 w1) = {l3:g} m must "
@@ -256,7 +251,7 @@ class FamilyLaw(AbstractDeploymentLaw):
 
 
 def _check(name, value, ok, what):
-    v = _concrete(value)
+    v = concrete_float(value)
     if v is not None and not ok(v):
         raise ValueError(f"{name} {what}, got {v:g}")
 
@@ -269,7 +264,7 @@ def check_kinematic_consistency(l0, v0, w0, v1, w1, l2, l4) -> None:
     consistent when ``0 < t1 < t2 < t3 < t4`` and every length is positive. Traced values
     are not checked (use concrete values to validate).
     """
-    vals = [_concrete(x) for x in (l0, v0, w0, v1, w1, l2, l4)]
+    vals = [concrete_float(x) for x in (l0, v0, w0, v1, w1, l2, l4)]
     if any(v is None for v in vals):
         return
     l0, v0, w0, v1, w1, l2, l4 = vals
