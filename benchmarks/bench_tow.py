@@ -193,7 +193,7 @@ def _gradient(repeats, reverse):
     import jax
     import jax.numpy as jnp
 
-    from tether_jax.design import _optim, tow
+    from tether_jax.design import _problem, tow
 
     prob = tow.TowDesignProblem()
     x = jnp.asarray(tow.tow_start_design())
@@ -201,7 +201,7 @@ def _gradient(repeats, reverse):
     def rev(p, x):
         def f(x):
             ev = p(x)  # one solve: the value and the aux
-            return _optim._as_vector(ev), ev
+            return _problem._as_vector(ev), ev
 
         return jax.jacrev(f, has_aux=True)(x)
 
@@ -209,17 +209,17 @@ def _gradient(repeats, reverse):
     def merit_vjp(p, x, w):
         def f(x):
             ev = p(x)
-            return _optim._as_vector(ev), ev
+            return _problem._as_vector(ev), ev
 
         _, pull, ev = jax.vjp(f, x, has_aux=True)
         return ev, pull(w)[0]
 
     # the augmented-Lagrangian merit's gradient is J^T w with w = (1/s, mu max(0, lam/mu +
-    # g)) (design._optim._update): one forward and one reverse pass, whatever w is
+    # g)) (design._optimise._update): one forward and one reverse pass, whatever w is
     w = jnp.ones(2)
     replay = tow.TowDesignProblem(adjoint="replay")
-    fns = {"forward": lambda: _optim.evaluate_design(prob, x),
-           "jacobian": lambda: _optim.evaluate_with_jacobian(prob, x),
+    fns = {"forward": lambda: _problem.evaluate_design(prob, x),
+           "jacobian": lambda: _problem.evaluate_with_jacobian(prob, x),
            "merit_reverse": lambda: merit_vjp(prob, x, w),
            "merit_replay": lambda: merit_vjp(replay, x, w)}
     rj = eqx.filter_jit(rev)
@@ -289,7 +289,7 @@ def main(argv=None):
     if a.cpu_threads:
         tj.set_cpu_threads(a.cpu_threads)
     from tether_jax.tow import TowParams
-from tether_jax.tow.planar import _lean
+    from tether_jax.tow.planar import _lean
 
     if a.gradient_only:
         out = _gradient(a.repeats, a.gradient_reverse)

@@ -37,7 +37,7 @@ from tether_jax.design import (
     deploy_report,
     design_from_params,
 )
-from tether_jax.design.deploy import _run_n
+from tether_jax.design.deploy import run_design
 from tether_jax.design.plotting import plot_deploy_runs, plot_grid, plot_history
 
 
@@ -115,7 +115,7 @@ def main(argv=None):
         plt.close(fig)
     prob = DeployDesignProblem(min_tension=args.min_tension, window=args.window,
                                scenario=args.scenario)
-    run = _run_n  # the programs deploy_report compiled
+    run = run_design  # the programs deploy_report compiled
     runs = {}
     for name in ("baseline", "optimum"):
         for n in (2, args.n_max):
@@ -149,7 +149,7 @@ def chain(args, out: Path):
     figs = [("history.png", plot_history(rep, title)[0])]
     if rep["grid"] is not None:
         figs.append(("grid.png", plot_grid(rep, title)[0]))
-    runs = {name: _run_n(prob, jnp.asarray(rep[name]["x"]), args.n_max) for name in names}
+    runs = {name: run_design(prob, jnp.asarray(rep[name]["x"]), args.n_max) for name in names}
     figs.append(("deployment.png", plot_deploy_runs(runs, args.min_tension, title)[0]))
     for name, fig in figs:
         fig.savefig(out / name, dpi=110)

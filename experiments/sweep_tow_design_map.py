@@ -60,8 +60,7 @@ def _critical_line(g):
     return lstar[ok], g["F"].values[ok]
 
 
-def plot_map(g, region, out: Path, title: str = "Slosh tow, Table 1 debris: design regions "
-             "(3000 s, q0 = (0.1, 0.3, 0))", regions=REGIONS, colours=COLOURS) -> None:
+def plot_map(g, region, out: Path, title: str, regions=REGIONS, colours=COLOURS) -> None:
     """``design_map.png``: the ``region`` index of every grid point over ``(l1, F)`` (log
     axes), with the critical length ``l1*(F)``."""
     F, l1 = g["F"].values, g["l1"].values
@@ -109,6 +108,14 @@ def plot_field_grid(g, fields, out: Path, suptitle: str, *, mask=None,
     plt.close(fig)
 
 
+def map_title(cfg) -> str:
+    """The design map's title from the run's own settings: model, horizon, initial angles."""
+    p = {**cfg.model.parameters, **cfg.fixed}
+    q0 = ", ".join(f"{p[k]:g}" for k in ("theta0", "alpha0", "phi0"))
+    return (f"Slosh tow ({cfg.options['variant']} model): design regions "
+            f"({cfg.options['t_end']:g} s, q0 = ({q0}) rad)")
+
+
 def plot_fields(g, out: Path) -> None:
     fields = [(g["max_abs_attitude"].values, "max |theta + alpha| [rad]", None),
               (g["max_abs_alpha"].values, "max |alpha| [rad]", None),
@@ -141,7 +148,7 @@ def main(argv=None) -> int:
     res = run_config(cfg, out_dir=out / "sweep", progress=not args.quiet)
     g = unstack_members(res.dataset)  # dims (F, l1)
     region = classify(g, args.swing)
-    plot_map(g, region, out)
+    plot_map(g, region, out, map_title(cfg))
     plot_fields(g, out)
     F = g["F"].values
     summary = {

@@ -43,7 +43,7 @@ def fig3a(out, n=721):
     Q = jax.vmap(lambda a: tj.tow.generalised_forces(p, jnp.array([0.0, a, 0.0]))[1])(alphas)
     eqs = tj.tow.equilibria(p)["equilibria"]
     a30 = float(tj.tow.approximate_stationary_alpha(p))
-    a, b = (float(x) for x in tj.tow.printed.approximation_coefficients(p))
+    a, b = (float(x) for x in tj.tow.approximation_coefficients(p))
     F_for_035 = a * np.cos(0.35) / b  # thrust at which (30) would give alpha02 = 0.35
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot(alphas, Q)

@@ -99,6 +99,41 @@ def test_sweep_distributed_bad_flags(argv, word, capsys):
     assert err.count("\n") == 1 and word in err
 
 
+class _Ran(Exception):
+    pass
+
+
+@pytest.mark.parametrize(
+    "argv, entry",
+    [
+        (["deploy", "--n-max", "2"], ("tether_jax.tether", "deploy")),
+        (["deployed", "--n", "3"], ("tether_jax.tether", "simulate_chain")),
+        (["sweep", str(ROOT / "experiments" / "configs" / "sweep_oscillator.toml")],
+         ("tether_jax.studies", "run_config")),
+        (["optimise", "tow", "--steps", "1"], ("tether_jax.design", "tow_report")),
+        (["optimise", "deploy", "--steps", "1"], ("tether_jax.design", "deploy_report")),
+        (["optimise", "deploy", "--model", "chain", "--steps", "1"],
+         ("tether_jax.design", "chain_deploy_report")),
+    ],
+)
+def test_bad_out_exits_2_before_the_run(argv, entry, tmp_path, capsys, monkeypatch):
+    """Every command with ``--out``: a path that cannot be a folder (under a regular file)
+    exits 2 with one line naming --out before the run (its entry point is never called)."""
+    import importlib
+
+    def ran(*a, **k):
+        raise _Ran
+
+    monkeypatch.setattr(importlib.import_module(entry[0]), entry[1], ran)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    out = blocker / "sub"
+    assert main([*argv, "--out", str(out)]) == 2
+    stdout, err = capsys.readouterr()
+    assert stdout == "" and err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"tether-jax: error: --out: cannot create {str(out)!r}"), err
+
+
 SWEEP = """
 [sweep]
 model = "oscillator"

@@ -137,15 +137,21 @@ def test_bad_x0_file_exits_2_naming_the_key(scenario, params, message, tmp_path,
 
 @pytest.mark.parametrize("argv, message", [
     (["optimise", "deploy", "--x0", "/nonexistent/x0.json"], "--x0: cannot read"),
-    (["optimise", "tow", "--x0", "x0.json"], "--x0 applies to `optimise deploy` only"),
+    # options of another target: argparse's error, naming the option and its target
+    (["optimise", "tow", "--x0", "x0.json"],
+     "unrecognized arguments: --x0 x0.json (--x0 is an option of `optimise deploy`)"),
     (["optimise", "tow", "--grid-restarts", "1"],
-     "--grid-restarts applies to `optimise deploy` and `optimise tow --manoeuvre burn` only"),
+     "unrecognized arguments: --grid-restarts 1 (--grid-restarts is an option of "
+     "`optimise deploy` and `optimise burn` (= `optimise tow --manoeuvre burn`))"),
     (["optimise", "deploy", "--grid-restarts", "-1"], "--grid-restarts must be in [0, 10]"),
 ])
 def test_bad_restart_and_x0_arguments_exit_2(argv, message, capsys):
-    assert main(argv) == 2
+    try:
+        code = main(argv)
+    except SystemExit as e:  # argparse's own errors
+        code = e.code
     err = capsys.readouterr().err
-    assert message in err and err.count("\n") == 1
+    assert code == 2 and message in err and err.count("\n") == 1, err
 
 
 class _Forwarded(Exception):

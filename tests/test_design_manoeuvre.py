@@ -331,18 +331,33 @@ def test_profiles_reproduce_through_tow_simulate(report, tmp_path):
 
 
 def test_cli_errors(capsys):
-    for argv, msg in ((["optimise", "tow", "--manoeuvre", "burn"], "--delta-v"),
+    burn = ["optimise", "burn", "--delta-v", "0.1"]
+    tow_burn = ["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1"]
+    for argv, msg in ((["optimise", "tow", "--manoeuvre", "burn"],
+                       "the following arguments are required: --delta-v"),
+                      (["optimise", "burn"], "the following arguments are required: --delta-v"),
+                      # options of another target: argparse's error naming the option
                       (["optimise", "deploy", "--manoeuvre", "burn", "--delta-v", "0.1"],
-                       "optimise tow"),
-                      (["optimise", "tow", "--delta-v", "0.1"], "--manoeuvre burn"),
-                      (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
-                        "--knots", "1"], "--knots"),
-                      (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
-                        "--grid-restarts", "11"], "--grid-restarts"),
-                      (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
-                        "--x0", "x.json"], "--x0"),
-                      (["optimise", "tow", "--manoeuvre", "burn", "--delta-v", "0.1",
-                        "--min-tension", "9.6"], "thrusting threshold")):
-        assert cli_main(argv) == 2
+                       "unrecognized arguments: --manoeuvre burn --delta-v 0.1 (--manoeuvre "
+                       "is an option of `optimise tow`"),
+                      (["optimise", "tow", "--delta-v", "0.1"],
+                       "unrecognized arguments: --delta-v 0.1 (--delta-v is an option of "
+                       "`optimise burn` (= `optimise tow --manoeuvre burn`))"),
+                      ([*tow_burn, "--x0", "x.json"],
+                       "unrecognized arguments: --x0 x.json (--x0 is an option of "
+                       "`optimise deploy`)"),
+                      ([*burn, "--x0", "x.json"], "unrecognized arguments: --x0 x.json"),
+                      ([*tow_burn, "--model", "spatial"], "unrecognized arguments: --model"),
+                      ([*tow_burn, "--knots", "1"], "--knots"),
+                      ([*burn, "--knots", "31"], "--knots must be in [2, 30]"),
+                      ([*tow_burn, "--grid-restarts", "11"], "--grid-restarts"),
+                      ([*burn, "--robust", "1"], "--robust must be 0"),
+                      ([*tow_burn, "--min-tension", "9.6"], "thrusting threshold"),
+                      ([*burn, "--min-tension", "9.6"], "thrusting threshold")):
+        try:
+            code = cli_main(argv)
+        except SystemExit as e:  # argparse's own errors
+            code = e.code
+        assert code == 2, argv
         err = capsys.readouterr().err
         assert msg in err and len(err.strip().splitlines()) == 1, err

@@ -32,3 +32,15 @@ def test_opt_out_makes_entry_points_refuse():
     lines = r.stdout.strip().splitlines()
     assert lines[0] == "False"
     assert lines[1].startswith("refused:") and "float64" in lines[1]
+
+
+def test_opt_out_cli_is_one_line_exit_2():
+    """The command line reports the refusal as a one-line error (no traceback), exit 2;
+    the linearisation entry points refuse too."""
+    env = dict(os.environ, TETHER_JAX_NO_X64="1", JAX_ENABLE_X64="0")
+    r = subprocess.run([sys.executable, "-m", "tether_jax.cli", "tow", "equilibria",
+                        "--l1", "900", "--F", "0.3"], capture_output=True, text=True,
+                       env=env, timeout=300)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert r.stderr.strip().startswith("tether-jax: error:") and "float64" in r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1

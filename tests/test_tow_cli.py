@@ -106,6 +106,47 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
     assert len(lines) == 1 and needle in lines[0], out.err
 
 
+class _Ran(Exception):
+    pass
+
+
+@pytest.mark.parametrize("model", ["paper", "spatial"])
+@pytest.mark.parametrize("where", ["under_file", "file"])
+def test_simulate_bad_out_exits_2_before_the_run(tmp_path, capsys, monkeypatch, model, where):
+    """``--out`` that cannot be a folder (a path under a regular file, or the file itself):
+    exit 2, one line naming --out, before anything is solved (no NotADirectoryError
+    traceback after the run)."""
+    import tether_jax.tow.planar as planar
+    import tether_jax.tow.spatial as spatial
+
+    def ran(*a, **k):
+        raise _Ran
+
+    monkeypatch.setattr(planar, "simulate", ran)
+    monkeypatch.setattr(spatial, "simulate_spatial", ran)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    out = blocker / "sub" if where == "under_file" else blocker
+    rc, stdout, err = _run(capsys, "tow", "simulate", "--model", model, "--t-end", "10",
+                           "--n-out", "3", "--out", str(out))
+    assert rc == 2 and stdout == "" and "Traceback" not in err
+    assert err.startswith("tether-jax: error: --out: ") and err.count("\n") == 1, err
+    assert str(out) in err and blocker.read_text() == "x"
+
+
+def test_simulate_out_folder_is_created_with_parents(tmp_path, capsys, monkeypatch):
+    import tether_jax.tow.planar as planar
+
+    def ran(*a, **k):
+        raise _Ran
+
+    monkeypatch.setattr(planar, "simulate", ran)
+    out = tmp_path / "new" / "nested"
+    with pytest.raises(_Ran):  # the folder exists when the run starts
+        main(["tow", "simulate", "--out", str(out)])
+    assert out.is_dir()
+
+
 @pytest.mark.parametrize(
     "content,needle",
     [

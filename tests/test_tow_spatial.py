@@ -606,10 +606,10 @@ def test_design_objective_spatial_equals_direct_simulation_and_gradient():
 
 @pytest.mark.parametrize("m", [12, 13])
 def test_kkt_solve_pivots_like_lapack(m):
-    """The in-JAX elimination (spatial._kkt_solve): a system whose leading block is zero
+    """The in-JAX elimination (spatial._model._kkt_solve): a system whose leading block is zero
     (pivoting needed, as the KKT matrix's constraint block), against LAPACK, with its
     gradient and under vmap."""
-    from tether_jax.tow.spatial import _kkt_solve
+    from tether_jax.tow.spatial._model import _kkt_solve
 
     rng = np.random.default_rng(m)
     K = rng.normal(size=(m, m))

@@ -13,10 +13,11 @@ separately dispatched kernels (thunks), each costing a fraction of a microsecond
 the threshold it compiles the whole loop into one kernel. tether_jax raises that threshold
 (``xla_cpu_small_while_loop_byte_threshold``, an XLA backend option, to 1e9 bytes) when it
 is imported, by adding it to the environment variable ``XLA_FLAGS``, which XLA reads when
-JAX starts its CPU backend at the first computation. On the 2-core machine of
-docs/performance.md it makes one slosh-tow solve 4-7x faster (4.0 -> 0.7-1.0 ms at 5e-11),
-the design gradient's forward evaluation 4-5x and one deployed-chain orbit 1.7x. It
-changes how XLA compiles loops, not the equations: rounding differs, so an adaptive solve
+JAX starts its CPU backend at the first computation. Every solve here is a loop of such
+small kernels, so their dispatch would dominate: in one kernel the slosh-tow solves and
+the design gradients run several times faster, the deployed-chain orbits faster
+(docs/performance.md, section "XLA's CPU loops in one kernel"). It changes how XLA
+compiles loops, not the equations: rounding differs, so an adaptive solve
 may take a slightly different step sequence (the tow over 1000 s at rtol 1e-11: angles
 within 1.8e-10 rad of XLA's default). A library call in a loop (a matrix product sent to
 YNNPACK, LAPACK) keeps that loop out, hence the written-out products in the replay adjoint
@@ -66,8 +67,8 @@ def _set_cpu_loops() -> None:
     if xla_bridge.backends_are_initialized():
         warnings.warn(
             "tether_jax was imported after JAX's first computation, so it could not set "
-            f"XLA's {_LOOP_OPTION}: ODE solves on CPU run 2-7x slower. Import tether_jax "
-            "before computing with JAX (or put "
+            f"XLA's {_LOOP_OPTION}: ODE solves on CPU run several times slower. Import "
+            "tether_jax before computing with JAX (or put "
             f"--xla_backend_extra_options={_LOOP_OPTION}={_LOOP_BYTES} in XLA_FLAGS).",
             RuntimeWarning,
             stacklevel=3,
@@ -79,10 +80,15 @@ def _set_cpu_loops() -> None:
 _set_cpu_loops()
 
 
+class Float64Required(RuntimeError):
+    """Raised by :func:`require_x64` where JAX runs in float32 mode."""
+
+
 def require_x64() -> None:
-    """Raise ``RuntimeError`` unless JAX runs in float64 mode."""
+    """Raise :class:`Float64Required` (a ``RuntimeError``) unless JAX runs in float64
+    mode."""
     if not jax.config.jax_enable_x64:
-        raise RuntimeError(
+        raise Float64Required(
             "tether_jax needs float64: unset TETHER_JAX_NO_X64 or call "
             "jax.config.update('jax_enable_x64', True) before using it."
         )
@@ -93,17 +99,12 @@ def set_cpu_threads(threads: int) -> None:
 
     XLA on CPU runs the independent operations of one compiled program concurrently on a
     thread pool with one thread per core. For the small scalar programs of an ODE solve
-    (microsecond kernels in a loop), handing work between threads costs more than it
-    saves. On 2 cores, one XLA host device, the tow design (``bench_tow.py --gradient-only
-    --cpu-devices 1 [--cpu-threads 1]``, 4 alternating runs each) ran with one thread:
-    forward evaluation 5.0-5.8 against 6.6-6.8 ms, the optimiser's forward-mode Jacobian
-    48-51 against 67-87 ms, the replay gradient 23-24 against 33-38 ms; first calls
-    (compilation) took 1.2-1.5x longer. Those figures predate the one-kernel loops (module
-    docstring), which leave little to hand between threads: the same command, 2
-    alternating runs each, gave forward 1.29-1.33 against 1.12-1.68 ms, Jacobian 13.0
-    against 12.2-13.5 ms, replay gradient 6.3-6.5 against 5.1-8.2 ms (within the noise).
-    With several XLA host devices (a sharded batch) one thread serialises them: keep the
-    default there (docs/performance.md). Linux only.
+    (microsecond kernels in a loop), handing work between threads can cost more than it
+    saves, while compilation is slower with one thread. With XLA's loops in one kernel
+    (module docstring) little is left to hand between threads, so one thread pays mainly
+    with XLA's default loops (``TETHER_JAX_KEEP_XLA_LOOPS=1``). With several XLA host
+    devices (a sharded batch) one thread serialises them: keep the default there
+    (docs/performance.md, section "CPU threads and host devices"). Linux only.
 
     The pool is sized from the CPU affinity when the runtime starts: this restricts the
     calling thread to the first ``threads`` cores of its affinity while JAX starts its CPU

@@ -6,10 +6,9 @@ compile with XLA's classic CPU emitters.
 
 XLA's CPU fusion emitters (MLIR-based, the default) are slow to compile the spatial tow's
 solve (its KKT system, events and segment loop); the classic emitters compile it faster
-and run it as fast (docs/performance.md: one solve 4.67 -> 3.36 s to compile, 54.5 / 53.3
-ms to run; the burn design's forward-mode Jacobian, first call 26.3-33.4 -> 23.2-26.1 s,
-103-108 -> 83-93 ms to run). Not for the planar tow, whose solve they run 1.8x slower: the
-options are per program, never process-wide.
+and run it as fast, also in the burn design's programs. Not for the planar tow, whose
+solve they run slower: the options are per program, never process-wide
+(docs/performance.md, section "Compiler options per program").
 
 JAX takes compiler options for a top-level ``jit`` only: under a caller's trace (``jit``,
 ``vmap``, ``grad``) the plain program is used, and the caller passes the options to its
@@ -23,11 +22,14 @@ the cheap operations they share into every fusion that needs them (it does not d
 an "expensive" operation: a division, a transcendental). Our vector fields and their
 pullbacks are long chains of scalar operations, so this can multiply the work:
 
-- the slosh tow's lean field, vmapped, ran ~3.5x its operations (2362 HLO operations,
-  its 6 sines/cosines 7 times; 1538 with the barrier, ~2.5x less time per member);
+- the slosh tow's lean field, vmapped, recomputes its shared work (its sines and cosines
+  among it) in the fusion of each output; with the barrier on its shared values
+  (``MARK_SHARED`` in :mod:`tether_jax.tow.planar._generate`) they are computed once;
 - in the replay adjoint's stage loop, the update of the 13 stages' cotangents by the
-  stage's pullback ``fbar += h A[i] zbar_i`` recomputed the tail of the pullback in each
-  of its 78 entries: 0.67 us per stage against 0.40 us with the barrier on ``zbar_i``.
+  stage's pullback ``fbar += h A[i] zbar_i`` recomputes the tail of the pullback in each
+  of its 78 entries unless the barrier is on ``zbar_i``.
+
+Figures: docs/performance.md, section "Fusion barrier".
 
 The barrier divides by a runtime one (``1 + 0 s`` with ``s`` a runtime scalar, which XLA
 cannot fold): ``x / one == x``, so the formulas are unchanged and results agree to rounding

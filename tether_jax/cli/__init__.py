@@ -1,17 +1,19 @@
 """``tether-jax`` command line: a thin shell over the public API.
 
-Each command group lives in its own module (``tow``, ``env``, ``deploy`` ...) exposing
-``register(subparsers)``; the handler it sets as ``func`` returns an exit code.
+Each command lives in its own module (``tow``, ``env``, ``deploy`` (``deploy`` and
+``deployed``), ``sweep``, ``optimise``) exposing ``register(subparsers)``; the handler it
+sets as ``func`` returns an exit code.
 """
 
 import argparse
 import importlib
 import sys
 
+from .._config import Float64Required
 from ._common import ArgumentParser, CliError
 
-# Command-group modules, in the order they appear in ``--help``.
-_GROUPS = ("tow", "env", "deploy", "studies", "design")
+# Command modules, in the order their commands appear in ``--help``.
+_GROUPS = ("tow", "env", "deploy", "sweep", "optimise")
 
 
 def build_parser() -> ArgumentParser:
@@ -22,18 +24,13 @@ def build_parser() -> ArgumentParser:
     parser.add_argument(
         "--cpu-threads", type=int, metavar="N",
         help="start JAX's CPU runtime with N threads (tether_jax.set_cpu_threads), given "
-             "before the command. With one thread on 2 cores the tow design's Jacobian ran "
-             "1.4-1.7x faster and compilation 1.2-1.5x slower (docs/performance.md): worth "
-             "it where running, not compiling, dominates (long optimisations)")
+             "before the command. One thread can run small scalar programs faster and "
+             "compiles slower (docs/performance.md, section \"CPU threads and host "
+             "devices\"): worth it where running, not compiling, dominates (long "
+             "optimisations)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
-    for name in _GROUPS:
-        try:
-            module = importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as e:  # a group not built yet
-            if e.name != f"{__name__}.{name}":
-                raise
-            continue
-        module.register(sub)
+    for name in _GROUPS:  # every group must import: a missing one is an error, not skipped
+        importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
 
 
@@ -56,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except CliError as e:
+    except (CliError, Float64Required) as e:
         sys.stderr.write(f"tether-jax: error: {e}\n")
         return 2
     except ValueError as e:  # parameter validation from the public API
@@ -64,6 +61,3 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"tether-jax: error: {msg}\n")
         return 2
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -73,6 +73,23 @@ def load_json_object(path: str, what: str = "--params") -> dict[str, Any]:
     return data
 
 
+def prepare_out(path: str | None, flag: str = "--out") -> str | None:
+    """Create the output folder ``path`` (with its parents) before a run, or raise
+    :class:`CliError` naming ``flag`` when it cannot be a writable folder (``None``: no
+    output asked for)."""
+    if path is None:
+        return None
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise CliError(f"{flag}: {path!r} exists and is not a folder")
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as e:
+        raise CliError(f"{flag}: cannot create {path!r}: {e.strerror or e}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise CliError(f"{flag}: the folder {path!r} is not writable")
+    return path
+
+
 def _jsonable(obj: Any) -> Any:
     import numpy as np
 

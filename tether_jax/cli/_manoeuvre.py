@@ -1,67 +1,54 @@
-"""``tether-jax optimise tow --manoeuvre burn``: the burn against classical input shaping.
-
-The spatial elastic tow delivers ``--delta-v`` within ``--max-thrust`` and coasts; the
-step, Posicast, ZV, ZVD, multi-mode ZVD and bang-off-bang burns (from the model's own
-frequencies) and a gradient-designed free profile (``--steps`` Adam steps, default 60,
-then a BFGS polish and at most ``--grid-restarts K`` polish restarts from a lower
-neighbour of the star grid, default 3; ``--robust K``: also over K fuel masses and fills)
-are each re-simulated and reported with the ``tow simulate`` arguments that reproduce
-them (:mod:`tether_jax.design.burn`).
-"""
+"""``tether-jax optimise burn`` (= ``optimise tow --manoeuvre burn``): the burn of the
+spatial elastic tow against classical input shaping (:mod:`tether_jax.design.burn`); its
+own options and its handler, the options every target takes come from ``optimise``."""
 
 from ._common import CliError, check_size, emit_json, finite_float, progress_callback
 
-_BURN_ONLY = ("delta_v", "max_thrust", "knots", "coast_horizon", "alpha0", "beta0",
-              "min_distance")
+DESCRIPTION = """Design the burn of the spatial elastic tow against classical input shaping.
+
+The tow delivers --delta-v within --max-thrust and coasts; the step, Posicast, ZV, ZVD,
+multi-mode ZVD and bang-off-bang burns (from the model's own frequencies) and a
+gradient-designed free profile (--steps Adam steps, then a BFGS polish and at most
+--grid-restarts K polish restarts from a lower neighbour of the star grid; --robust K:
+also over K fuel masses and fills) are each re-simulated and reported with the `tow
+simulate` arguments that reproduce them. `optimise tow --manoeuvre burn ...` is the same
+command."""
 
 
 def add_args(p) -> None:
-    """The ``--manoeuvre`` options of ``optimise``."""
-    p.add_argument("--manoeuvre", choices=("burn",), default=None,
-                   help="tow: design a thrust manoeuvre of the spatial elastic tow instead "
-                        "of the planar tow's ramp")
+    """The options of the burn only (``optimise`` adds the ones every target takes)."""
     p.add_argument("--delta-v", type=finite_float("--delta-v", 0.0, lo_open=True),
-                   default=None, metavar="M_S", help="--manoeuvre burn: velocity change [m/s]")
+                   required=True, metavar="M_S", help="velocity change [m/s] (required)")
     p.add_argument("--compare-shapers", action="store_true",
-                   help="--manoeuvre burn: report the classical shapers too (always computed: "
-                        "the longest fixes the burn-time cap)")
+                   help="report the classical shapers too (always computed: the longest "
+                        "fixes the burn-time cap)")
     p.add_argument("--max-thrust", type=finite_float("--max-thrust", 0.0, lo_open=True),
-                   default=None, metavar="N", help="--manoeuvre burn: F_max [N] (default 10)")
+                   default=None, metavar="N", help="F_max [N] (default 10)")
     p.add_argument("--knots", type=int, default=None,
-                   help="--manoeuvre burn: thrust knots of the free profile (default 4)")
+                   help="thrust knots of the free profile (default 4)")
     p.add_argument("--coast-horizon", type=finite_float("--coast-horizon", 0.0, lo_open=True),
                    default=None, metavar="S",
-                   help="--manoeuvre burn: length of the coast window, which starts 10 s after "
-                        "each profile's burn end [s] (default 100)")
+                   help="length of the coast window, which starts 10 s after each "
+                        "profile's burn end [s] (default 100)")
     p.add_argument("--alpha0", type=finite_float("--alpha0", -1.0, 1.0, lo_open=True),
                    default=None, metavar="RAD",
-                   help="--manoeuvre burn: in-plane attitude of the straight tow (default 0.05)")
+                   help="in-plane attitude of the straight tow (default 0.05)")
     p.add_argument("--beta0", type=finite_float("--beta0", -1.0, 1.0, lo_open=True),
-                   default=None, metavar="RAD",
-                   help="--manoeuvre burn: out-of-plane attitude (default 0)")
+                   default=None, metavar="RAD", help="out-of-plane attitude (default 0)")
     p.add_argument("--min-distance", type=finite_float("--min-distance", 0.0, lo_open=True),
                    default=None, metavar="M",
-                   help="--manoeuvre burn: coast tug-debris distance floor [m] (default 50)")
+                   help="coast tug-debris distance floor [m] (default 50)")
 
 
-def refuse(args) -> None:
-    """Exit 2 when a burn-only option comes without ``--manoeuvre burn``."""
-    for k in _BURN_ONLY + ("compare_shapers",):
-        v = getattr(args, k)
-        if v not in (None, False):
-            flag = "--" + k.replace("_", "-")
-            raise CliError(f"{flag} applies to `optimise tow --manoeuvre burn` only")
+def add_restart_args(p) -> None:
+    """``--grid-restarts`` of the burn."""
+    p.add_argument("--grid-restarts", type=int, default=None, metavar="K",
+                   help="restart the BFGS polish from a lower neighbour of the star grid, "
+                        "at most K times (default 3, at most 10)")
 
 
 def run(args) -> int:
-    """Handler of ``optimise tow --manoeuvre burn``."""
-    if args.target != "tow":
-        raise CliError("--manoeuvre applies to `optimise tow` only")
-    if args.delta_v is None:
-        raise CliError("--manoeuvre burn needs --delta-v M_S (> 0)")
-    for flag in ("--model", "--n-max", "--scenario"):
-        if getattr(args, flag[2:].replace("-", "_"), None) is not None:
-            raise CliError(f"{flag} does not apply to --manoeuvre burn")
+    """Handler of ``tether-jax optimise burn`` (= ``optimise tow --manoeuvre burn``)."""
     if args.robust < 0 or args.robust == 1:
         raise CliError(f"--robust must be 0 (nominal) or >= 2 fuel members, got {args.robust}")
     knots = 4 if args.knots is None else args.knots
@@ -86,7 +73,7 @@ def run(args) -> int:
             args.delta_v, F_max=F_max,
             coast_horizon=100.0 if args.coast_horizon is None else args.coast_horizon, **kw)
     except ValueError as e:  # e.g. a thrusting threshold T_min M / (M - m1) above F_max
-        raise CliError(f"--manoeuvre burn: {e}") from None
+        raise CliError(f"optimise burn: {e}") from None
     check_size("--delta-v (coast window length)", scenario.n_out, 3, lambda k: 2048 * k)
     callback, close = progress_callback(args, steps, "optimise burn")
     rep = mn.burn_report(scenario, classical, knots=knots, steps=steps,

@@ -20,6 +20,7 @@ from ._common import (
     emit_json,
     finite_float,
     load_json_object,
+    prepare_out,
     show_progress,
 )
 
@@ -278,11 +279,7 @@ def _finish(args, out, title):
 
     from ._common import _jsonable
 
-    if args.out:
-        try:
-            os.makedirs(args.out, exist_ok=True)
-        except OSError as e:
-            raise CliError(f"--out: cannot create {args.out!r}: {e.strerror}") from None
+    if args.out:  # created (or refused) before the run
         with open(os.path.join(args.out, "result.json"), "w", encoding="utf-8") as fh:
             json.dump(_jsonable(out), fh)
         from ..tether import Diagnostics
@@ -359,6 +356,7 @@ def run_deploy(args) -> int:
     else:
         t_end = 35000.0
     ts = jnp.linspace(0.0, t_end, args.n_out)
+    prepare_out(args.out)  # before the run: a bad --out ends it at once
     res = tj.deploy(model, y0, ts, rtol=args.rtol, atol=args.atol, throw=False,
                     progress=show_progress(args))
     diag = tj.chain_diagnostics(model, res, frame=args.frame)
@@ -394,6 +392,7 @@ def run_deployed(args) -> int:
     period = 2.0 * math.pi / float(orbit.mean_motion(mu))
     t_end = args.t_end if args.t_end is not None else args.orbits * period
     ts = jnp.linspace(0.0, t_end, args.n_out)
+    prepare_out(args.out)
     res = tj.simulate_chain(model, y0, ts, rtol=args.rtol, atol=args.atol, throw=False,
                             progress=show_progress(args))
     diag = tj.chain_diagnostics(model, res, frame=args.frame)

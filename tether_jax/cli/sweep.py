@@ -10,7 +10,7 @@ every process runs the same command on one shared ``--out`` and process 0 writes
 import re
 from pathlib import Path
 
-from ._common import CliError, check_size, emit_json, show_progress
+from ._common import CliError, check_size, emit_json, prepare_out, show_progress
 
 MAX_FAILED_LISTED = 20
 
@@ -72,8 +72,7 @@ def _process_count() -> int:
 
 def _sweep(args) -> int:
     _init_distributed(args)
-    from ..studies import SweepConfigError, load_config, run_config
-    from ..studies import SweepMismatchError
+    from ..studies import SweepConfigError, SweepMismatchError, load_config, run_config
 
     try:
         cfg = load_config(args.config)
@@ -86,8 +85,7 @@ def _sweep(args) -> int:
     out = (
         Path(args.out) if args.out is not None else Path("out") / "sweeps" / Path(args.config).stem
     )
-    if out.exists() and not out.is_dir():
-        raise CliError(f"--out: {str(out)!r} exists and is not a folder")
+    prepare_out(str(out))  # a folder (or exit 2 naming --out) before anything runs
     try:
         res = run_config(cfg, out_dir=out, progress=show_progress(args), format=args.format,
                          member_batch=args.member_batch)

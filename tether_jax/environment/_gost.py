@@ -22,7 +22,8 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from ._gost_data import GOST_F0, GOST_TABLE1_A, GOST_TABLE2, GOST_TABLE3, GOST_TABLEA1_KP_AP
-from ._util import broadcast_arrays, check_positive, concrete, with_time_shape
+from .._misc import concrete
+from ._util import broadcast_arrays, check_positive, with_time_shape
 from ._atmosphere import AbstractAtmosphere
 from ._frames import day_of_year, eci_to_ecef, geodetic_altitude
 from ._sun import sun_direction_eci

@@ -13,7 +13,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ._util import check_positive, concrete
+from .._misc import concrete
+from ._util import check_positive
 from ._frames import MU_EARTH, ecef_to_eci, eci_to_ecef
 
 
@@ -183,8 +184,9 @@ class SphericalHarmonicGravity(AbstractGravity):
             ``c[0, 0]`` is the central term (1).
         s: Sbar_nm, same shape.
         block_size: batches larger than this are evaluated in blocks of this many points
-            (``lax.map``), which keeps the work arrays in cache on a CPU (256 is ~10x faster
-            than one block at 1e5 points); use a large value on a GPU [static].
+            (``lax.map``), which keeps the work arrays in cache on a CPU
+            (docs/performance.md, section "Environment models"); use a large value on a
+            GPU [static].
     """
 
     mu: Float[Array, ""] = eqx.field(converter=jnp.asarray)

@@ -2,9 +2,7 @@
 
 import numpy as np
 
-from .._misc import concrete as concrete
-
-
+from .._misc import concrete
 
 
 def check_positive(name: str, x) -> None:

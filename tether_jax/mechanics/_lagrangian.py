@@ -51,8 +51,9 @@ def spd_solve(M: Float[Array, "n n"], b: Float[Array, " n"]) -> Float[Array, " n
     """Solve ``M x = b`` for a small symmetric positive-definite ``M`` (a mass matrix).
 
     An unrolled Cholesky factorisation (``n`` is static): for the 3 to 6 coordinates of
-    the models here it fuses into a few element-wise kernels and is about 30% faster
-    per vector-field evaluation than a LAPACK call, batched or not.
+    the models here it fuses into a few element-wise kernels, cheaper per vector-field
+    evaluation than a LAPACK call, batched or not, and keeps a solve's loop free of
+    library calls (docs/performance.md, section "Tow: where the time goes").
     """
     n = b.shape[0]
     Lc = [[None] * n for _ in range(n)]

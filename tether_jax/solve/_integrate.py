@@ -87,8 +87,8 @@ def integrate(
         rtol, atol: error-control tolerances (PID controller). The defaults give about
             1e-10 relative accuracy on the models of this package in float64.
         solver: one of ``"dopri8"`` (default), ``"tsit5"``, ``"dopri5"``, ``"kvaerno5"``,
-            ``"dopri8_unrolled"`` (Dopri8 with straight-line stages: several times cheaper
-            per member under ``vmap``, slower to compile).
+            ``"dopri8_unrolled"`` (Dopri8 with straight-line stages: cheaper per member
+            under ``vmap``, slower to compile; see :class:`UnrolledERK`).
         max_steps: step budget; exceeding it is a failure (``success=False``).
         dt0: initial step [s]; ``None`` lets diffrax choose.
         throw: raise on failure (``True``) or report it in ``success`` (use ``False``
@@ -96,9 +96,10 @@ def integrate(
         progress: show a progress meter: diffrax's tqdm bar on stderr when tqdm is
             installed (the ``studies`` extra), else its text meter on stdout.
         adjoint: diffrax adjoint; default ``RecursiveCheckpointAdjoint``; or
-            :class:`ReplayAdjoint` (reverse mode by replaying the accepted steps: 0.7x
-            the time and 0.4-0.6x the compile time on the tow design; ``dopri8`` with the
-            default ``SaveAt(ts=ts)`` only, no forward mode; see its docstring).
+            :class:`ReplayAdjoint` (reverse mode by replaying the accepted steps, with no
+            checkpoint recursion: faster to run and to compile on the tow design,
+            docs/performance.md, section "Tow design"; ``dopri8`` with the default
+            ``SaveAt(ts=ts)`` only, no forward mode; see its docstring).
         event: optional diffrax event that terminates the solve.
         saveat: a ``diffrax.SaveAt`` that replaces the default ``SaveAt(ts=ts)`` (e.g.
             the final state, or per-step values through ``SubSaveAt(steps=True, fn=...)``);

@@ -64,14 +64,11 @@ class ReplayAdjoint(eqx.Module):
 
     Cost per accepted step of the backward pass: 13 ``jax.vjp`` of the vector field at the
     stages' states (formed from the recorded increments), no field evaluation, no
-    step-size controller, no checkpoint recursion. Slosh tow design (235 steps, 301
-    saves; docs/performance.md), with XLA's CPU loops in one kernel
-    (:mod:`tether_jax._config`): the merit's gradient 3.3-4.0x the forward evaluation
-    (medians, five processes; 4.6-6.2x with ``RecursiveCheckpointAdjoint`` in the same
-    runs). Of ~3.5 ms: the forward solve with its recording ~1.45 ms, the field's
-    pullbacks ~1.3 ms (0.45 us each against 0.21 us for the field), the stage loop's
-    bookkeeping ~0.8 ms. A ``vmap`` over cotangents (``jax.jacrev``) runs slower per
-    cotangent than one reverse pass: 17.9 ms for two.
+    step-size controller, no checkpoint recursion, so a gradient costs less than with
+    ``RecursiveCheckpointAdjoint``; its time splits between the forward solve with its
+    recording, the field's pullbacks and the stage loop's bookkeeping. A ``vmap`` over
+    cotangents (``jax.jacrev``) runs slower per cotangent than one reverse pass. Figures
+    for the slosh tow design: docs/performance.md, section "Tow design".
     """
 
 

@@ -4,19 +4,19 @@ diffrax's :class:`~diffrax.AbstractERK` runs the stages in a loop over a ``(stag
 buffer of stage derivatives: every stage copies and re-selects the whole buffer, so a
 step moves ``O(stages^2 x state)`` memory. For one small state it stays in cache; under
 ``jax.vmap`` the buffer is ``(members, stages, ...)`` and that traffic dominates: the
-deployed chain (N = 40, Dopri8) spent about 100 us per member-step outside its vector
-field, more than the field itself (docs/performance.md). Here the stages are unrolled
-(the tableau's zeros skipped at trace time) and each evaluation of the vector field sits
-in its own ``lax.cond`` branch, which XLA keeps as a fusion boundary -- without it XLA
-fuses across the unrolled stages and duplicates the field's work (2-4x the operations).
+vmapped deployed chain spends more time per member-step outside its vector field than in
+it (docs/performance.md, section "Chain: where the time goes"). Here the stages are
+unrolled (the tableau's zeros skipped at trace time) and each evaluation of the vector
+field sits in its own ``lax.cond`` branch, which XLA keeps as a fusion boundary --
+without it XLA fuses across the unrolled stages and duplicates the field's work.
 
 The price is compile time: XLA compiles the vector field once per stage. JAX traces and
-lowers it once (the stages call one jitted function, :func:`_vf`): for the N = 40 chain's
-vmapped batch that cut tracing and lowering from 6.4 s to 2.4 s, the XLA compilation
-(10 s) unchanged (docs/performance.md). Use it for vmapped batches, where it pays; a
-single solve loses with XLA's CPU loops in one kernel (:mod:`tether_jax._config`): the
-tow's 0.68-0.74 ms against 0.54 ms for the looped Dopri8, and the chain's batch runs
-faster one member at a time per core with the looped one (100 against 96 orbits/s).
+lowers it once (the stages call one jitted function, :func:`_vf`), which shortens tracing
+and lowering, not XLA's compilation (docs/performance.md, section "Compile: planar tow
+and chain"). Use it for vmapped batches, where it pays; with XLA's CPU loops in one
+kernel (:mod:`tether_jax._config`) a single solve is faster with the looped Dopri8, and
+the chain's batch runs faster one member at a time per core with the looped one
+(docs/performance.md, sections "Tow: current figures" and "Chain: current figures").
 """
 
 from typing import ClassVar

@@ -9,6 +9,10 @@ results as an :class:`xarray.Dataset`. TOML configs (:func:`load_config`,
 :mod:`tether_jax.design`.
 """
 
+from ._batch import MEMBER as MEMBER
+from ._batch import failed_members as failed_members
+from ._batch import stack_members as stack_members
+from ._batch import unstack_members as unstack_members
 from ._config import SweepConfig as SweepConfig
 from ._config import SweepConfigError as SweepConfigError
 from ._config import load_config as load_config
@@ -30,11 +34,7 @@ from ._models import model_names as model_names
 from ._models import register_model as register_model
 from ._statistics import running_proportion as running_proportion
 from ._statistics import wilson_interval as wilson_interval
-from ._sweep import MEMBER as MEMBER
-from ._sweep import SweepMismatchError as SweepMismatchError
+from ._store import SweepMismatchError as SweepMismatchError
+from ._store import load_sweep as load_sweep
 from ._sweep import SweepResult as SweepResult
-from ._sweep import failed_members as failed_members
-from ._sweep import load_sweep as load_sweep
 from ._sweep import run_sweep as run_sweep
-from ._sweep import stack_members as stack_members
-from ._sweep import unstack_members as unstack_members

@@ -212,6 +212,98 @@ def _select(pred, a, b):
     return jax.tree.map(lambda x, y: jnp.where(pred, x, y), a, b)
 
 
+def _piece_event(model: BeadChain) -> dfx.Event:
+    """The events that end a piece of :func:`deploy`: the first segment reaches
+    ``a + lambda`` (a bead is inserted), or a tension-controlled stage 1 reaches its end
+    rate."""
+    a = model.system.segment_length
+    lam = model.system.insertion_offset
+    v1_end = model.law.stage1_end_rate()
+
+    def ins_cond(t, y, args, **kwargs):
+        config = args
+        gap = jnp.linalg.norm(y.position[config.first] - y.position[0]) - (a + lam)
+        return jnp.where(config.first > 1, gap, -1.0)
+
+    def stage_cond(t, y, args, **kwargs):
+        config = args
+        d = y.position[config.first] - y.position[0]
+        rate = jnp.dot(d, y.velocity[config.first] - y.velocity[0]) / jnp.linalg.norm(d)
+        return jnp.where(config.tension_control, rate - v1_end, -1.0)
+
+    return dfx.Event(
+        [ins_cond, stage_cond],
+        root_finder=optx.Newton(rtol=1e-12, atol=1e-9),
+        direction=[True, True],
+    )
+
+
+def _piece(model: BeadChain, ts, event: dfx.Event, solve: dict):
+    """The scan body of :func:`deploy`: one piece from ``t0`` to the next event (or
+    ``ts[-1]``), its save-grid rows, diagnostics, and the bead insertion or stage switch
+    that ends it. ``solve``: the :func:`integrate` options."""
+    n = model.num_points
+    law = model.law
+    t_end = ts[-1]
+    step_fn = _step_diagnostics(model)
+
+    def piece(carry, _):
+        t0, y, config, out, ins_times, tmin, lerr, nsteps, ok = carry
+        jumps = law.stage_times(config.phase)
+        jumps = jnp.clip(jnp.where(jnp.isfinite(jumps), jumps, t_end), t0, t_end)
+        jumps = jnp.where(config.tension_control, t_end, jumps)
+        saveat = dfx.SaveAt(
+            subs=[
+                dfx.SubSaveAt(ts=jnp.clip(ts, t0, t_end)),
+                dfx.SubSaveAt(t1=True),
+                dfx.SubSaveAt(t0=True, steps=True, fn=step_fn),
+            ]
+        )
+        sol = integrate(
+            model.vector_field,
+            y,
+            ts,
+            config,
+            throw=False,
+            event=event,
+            saveat=saveat,
+            jump_ts=jumps,
+            t0=t0,
+            **solve,
+        )
+        ys_grid, y_fin, (tm_steps, le_steps) = sol.ys
+        t_stop = sol.ts[1][0]
+        y_stop = jax.tree.map(lambda x: x[0], y_fin)
+        hit_ins, hit_stage = sol.event_mask
+        any_event = hit_ins | hit_stage
+        valid = (ts >= t0) & ((ts < t_stop) | ~any_event)
+        new_out = (
+            _select(valid[:, None, None], ys_grid, out[0]),
+            jnp.where(valid, config.first, out[1]),
+            jnp.where(valid, config.satellite_mass, out[2]),
+            jnp.where(valid, config.tension_control, out[3]),
+        )
+        tmin = jnp.minimum(tmin, jnp.min(jnp.where(jnp.isfinite(tm_steps), tm_steps, jnp.inf)))
+        lerr = jnp.maximum(lerr, jnp.max(jnp.where(jnp.isfinite(le_steps), le_steps, 0.0)))
+        # bead insertion
+        y_ins, cfg_ins = insert_bead(model, y_stop, config)
+        k = jnp.clip(n - 1 - config.first, 0, max(n - 3, 0))
+        if n > 2:
+            ins_times = jnp.where(hit_ins, ins_times.at[k].set(t_stop), ins_times)
+        # end of a tension-controlled stage 1
+        l_now = model.deployed_length(t_stop, y_stop, config)
+        cfg_stage = ChainConfig(
+            config.first, config.satellite_mass, jnp.asarray(False), LawPhase(t_stop, l_now)
+        )
+        y_next = _select(hit_ins, y_ins, y_stop)
+        cfg_next = _select(hit_ins, cfg_ins, _select(hit_stage, cfg_stage, config))
+        nsteps = nsteps + sol.num_steps
+        ok = ok & (sol.success | any_event)  # an event ends a piece successfully
+        return (t_stop, y_next, cfg_next, new_out, ins_times, tmin, lerr, nsteps, ok), None
+
+    return piece
+
+
 @eqx.filter_jit
 def deploy(
     model: BeadChain,
@@ -265,90 +357,11 @@ def deploy(
     if ts.ndim != 1 or ts.shape[0] < 2:
         raise ValueError(f"`ts` must be 1-D with at least 2 times, got shape {ts.shape}.")
     n = model.num_points
-    law = model.law
-    n_pieces = (n - 2) + (1 if law.tension_controlled() else 0) + 1
-    t_end = ts[-1]
-    a = model.system.segment_length
-    lam = model.system.insertion_offset
-    v1_end = law.stage1_end_rate()
-
-    def ins_cond(t, y, args, **kwargs):
-        config = args
-        gap = jnp.linalg.norm(y.position[config.first] - y.position[0]) - (a + lam)
-        return jnp.where(config.first > 1, gap, -1.0)
-
-    def stage_cond(t, y, args, **kwargs):
-        config = args
-        d = y.position[config.first] - y.position[0]
-        rate = jnp.dot(d, y.velocity[config.first] - y.velocity[0]) / jnp.linalg.norm(d)
-        return jnp.where(config.tension_control, rate - v1_end, -1.0)
-
-    event = dfx.Event(
-        [ins_cond, stage_cond],
-        root_finder=optx.Newton(rtol=1e-12, atol=1e-9),
-        direction=[True, True],
-    )
-    step_fn = _step_diagnostics(model)
-    adj = adjoint if adjoint is not None else dfx.RecursiveCheckpointAdjoint()
-
-    def piece(carry, _):
-        t0, y, config, out, ins_times, tmin, lerr, nsteps, ok = carry
-        jumps = law.stage_times(config.phase)
-        jumps = jnp.clip(jnp.where(jnp.isfinite(jumps), jumps, t_end), t0, t_end)
-        jumps = jnp.where(config.tension_control, t_end, jumps)
-        saveat = dfx.SaveAt(
-            subs=[
-                dfx.SubSaveAt(ts=jnp.clip(ts, t0, t_end)),
-                dfx.SubSaveAt(t1=True),
-                dfx.SubSaveAt(t0=True, steps=True, fn=step_fn),
-            ]
-        )
-        sol = integrate(
-            model.vector_field,
-            y,
-            ts,
-            config,
-            rtol=rtol,
-            atol=atol,
-            solver=solver,
-            max_steps=max_steps,
-            throw=False,
-            adjoint=adj,
-            event=event,
-            saveat=saveat,
-            jump_ts=jumps,
-            t0=t0,
-            progress=progress,
-        )
-        ys_grid, y_fin, (tm_steps, le_steps) = sol.ys
-        t_stop = sol.ts[1][0]
-        y_stop = jax.tree.map(lambda x: x[0], y_fin)
-        hit_ins, hit_stage = sol.event_mask
-        any_event = hit_ins | hit_stage
-        valid = (ts >= t0) & ((ts < t_stop) | ~any_event)
-        new_out = (
-            _select(valid[:, None, None], ys_grid, out[0]),
-            jnp.where(valid, config.first, out[1]),
-            jnp.where(valid, config.satellite_mass, out[2]),
-            jnp.where(valid, config.tension_control, out[3]),
-        )
-        tmin = jnp.minimum(tmin, jnp.min(jnp.where(jnp.isfinite(tm_steps), tm_steps, jnp.inf)))
-        lerr = jnp.maximum(lerr, jnp.max(jnp.where(jnp.isfinite(le_steps), le_steps, 0.0)))
-        # bead insertion
-        y_ins, cfg_ins = insert_bead(model, y_stop, config)
-        k = jnp.clip(n - 1 - config.first, 0, max(n - 3, 0))
-        if n > 2:
-            ins_times = jnp.where(hit_ins, ins_times.at[k].set(t_stop), ins_times)
-        # end of a tension-controlled stage 1
-        l_now = model.deployed_length(t_stop, y_stop, config)
-        cfg_stage = ChainConfig(
-            config.first, config.satellite_mass, jnp.asarray(False), LawPhase(t_stop, l_now)
-        )
-        y_next = _select(hit_ins, y_ins, y_stop)
-        cfg_next = _select(hit_ins, cfg_ins, _select(hit_stage, cfg_stage, config))
-        nsteps = nsteps + sol.num_steps
-        ok = ok & (sol.success | any_event)  # an event ends a piece successfully
-        return (t_stop, y_next, cfg_next, new_out, ins_times, tmin, lerr, nsteps, ok), None
+    n_pieces = (n - 2) + (1 if model.law.tension_controlled() else 0) + 1
+    solve = dict(rtol=rtol, atol=atol, solver=solver, max_steps=max_steps,
+                 adjoint=adjoint if adjoint is not None else dfx.RecursiveCheckpointAdjoint(),
+                 progress=progress)
+    piece = _piece(model, ts, _piece_event(model), solve)
 
     config0 = model.initial_config()
     nt = ts.shape[0]

@@ -117,7 +117,8 @@ def chain_diagnostics(
 
 @eqx.filter_jit
 def _diagnostics(model: BeadChain, result: ChainResult, frame: str) -> Diagnostics:
-    # one compiled program (op-by-op evaluation of the vmapped tension solve is ~10x slower)
+    # one compiled program: op by op, the vmapped tension solve runs much slower
+    # (docs/performance.md, section "Chain: where the time goes")
     configs = ChainConfig(
         result.first,
         result.satellite_mass,

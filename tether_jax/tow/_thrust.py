@@ -228,7 +228,5 @@ class ThrustRamp(eqx.Module):
         ``[0, ramp_time]``, linear between them: off by at most ``0.72 (1 - rho) level /
         (knots - 1)^2``, 0.0044 % of the ramp at 129 knots), for ``tether-jax tow simulate
         --thrust-profile`` and the sweeps' ``thrust_profile``."""
-        from ...tow._thrust import ThrustProfile
-
         return ThrustProfile.smooth_ramp(self.level, self.ramp_time, self.start_fraction,
                                          knots=knots)

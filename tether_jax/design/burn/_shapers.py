@@ -33,9 +33,8 @@ import math
 
 import numpy as np
 
-from ...tow import TowParams
+from ...tow import ThrustProfile, TowParams
 from ...tow.spatial import SpatialTow, TetherLine
-from ...tow import ThrustProfile
 
 SHAPER_NAMES = ("step", "posicast", "zv", "zvd", "zvd_multi", "bang_off_bang")
 """Names of the classical burn profiles, in report order."""

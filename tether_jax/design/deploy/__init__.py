@@ -7,15 +7,6 @@ tension on the two-body model, verified on the N-mass chain with bead insertion
 the reports in ``_report``. See ``docs/design.md``.
 """
 
-from ._problem import DeployDesignProblem as DeployDesignProblem
-from ._problem import DeployRun as DeployRun
-from ._problem import SmoothInflationChain as SmoothInflationChain
-from ._problem import bending_measure as bending_measure
-from ._problem import deployment_summary as deployment_summary
-from ._problem import design_environment as design_environment
-from ._problem import libration_measure as libration_measure
-from ._problem import run_design as run_design
-from ._problem import verify_deployment as verify_deployment
 from ._laws import DEPLOY_NAMES as DEPLOY_NAMES
 from ._laws import SCENARIOS as SCENARIOS
 from ._laws import TENSION_NAMES as TENSION_NAMES
@@ -29,6 +20,15 @@ from ._laws import paper_deploy_design as paper_deploy_design
 from ._laws import paper_tension_design as paper_tension_design
 from ._laws import tension_design_from_law as tension_design_from_law
 from ._laws import tension_law_from_design as tension_law_from_design
+from ._problem import DeployDesignProblem as DeployDesignProblem
+from ._problem import DeployRun as DeployRun
+from ._problem import SmoothInflationChain as SmoothInflationChain
+from ._problem import bending_measure as bending_measure
+from ._problem import deployment_summary as deployment_summary
+from ._problem import design_environment as design_environment
+from ._problem import libration_measure as libration_measure
+from ._problem import run_design as run_design
+from ._problem import verify_deployment as verify_deployment
 from ._report import chain_deploy_report as chain_deploy_report
 from ._report import chain_metrics as chain_metrics
 from ._report import chain_problem as chain_problem

@@ -16,7 +16,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ... import tether as tt
-from .._optim import Box
+from .._box import Box
 
 DEPLOY_NAMES = ("v0", "cruise_ratio", "stage1_fraction", "brake_fraction")
 """Names of the deployment design variables, in order."""

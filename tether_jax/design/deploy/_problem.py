@@ -2,9 +2,8 @@
 
 The designs and their laws (scenario 1: :class:`SmoothKinematicLaw`, design
 :data:`DEPLOY_NAMES`; scenario 2: :class:`SmoothTensionLaw`, design :data:`TENSION_NAMES`)
-are in :mod:`tether_jax.design._deploy_laws`; the reports (optimisation, verification,
-re-simulation with the paper's sharp law as ``tether-jax deploy`` runs it) in
-:mod:`tether_jax.design._deploy_report`.
+are in ``_laws``; the reports (optimisation, verification, re-simulation with the paper's
+sharp law as ``tether-jax deploy`` runs it) in ``_report``.
 
 Objective (:class:`DeployDesignProblem`): the post-deployment libration, the time-mean of
 ``phi^2`` [rad^2] over ``[t4, t4 + window]`` (``phi = atan(x/z)`` of the capsule in the
@@ -31,6 +30,8 @@ from jaxtyping import Array, Float
 
 from ... import environment as envm
 from ... import tether as tt
+from .._box import Box, soft_min
+from .._problem import AbstractDesignProblem, Evaluation
 from ._laws import (
     DEPLOY_NAMES,
     SCENARIOS,
@@ -38,10 +39,11 @@ from ._laws import (
     SmoothKinematicLaw,
     SmoothTensionLaw,
     _ramp_integrals,
+    default_deploy_box,
+    default_tension_box,
     law_from_design,
     tension_law_from_design,
 )
-from .._optim import Evaluation, soft_min
 
 
 def design_environment(orbit=None, *, drag: bool = False) -> "tt.TetherEnvironment":
@@ -113,7 +115,7 @@ class DeployRun(eqx.Module):
     success: Array
 
 
-class DeployDesignProblem(eqx.Module):
+class DeployDesignProblem(AbstractDesignProblem):
     """Objective and tension constraint of a deployment design (scenario 1 or 2).
 
     Scenario 1: design :data:`DEPLOY_NAMES`, law :class:`SmoothKinematicLaw`; the
@@ -202,6 +204,12 @@ class DeployDesignProblem(eqx.Module):
     def names(self) -> tuple[str, ...]:
         """Design variable names of the scenario."""
         return DEPLOY_NAMES if self.scenario == "1" else TENSION_NAMES
+
+    @property
+    def box(self) -> Box:
+        """Bounds of the scenario's design: :func:`default_deploy_box` or
+        :func:`default_tension_box`."""
+        return default_deploy_box() if self.scenario == "1" else default_tension_box()
 
     def law(self, x) -> tt.AbstractDeploymentLaw:
         """The smoothed law of design ``x`` (:class:`SmoothKinematicLaw` or
@@ -300,8 +308,9 @@ def _post_mean(run: DeployRun, v):
 
 def deployment_summary(run: DeployRun) -> dict[str, float]:
     """Concrete numbers of a run: RMS and peak post-deployment libration [rad], RMS bending
-    angle ``4 d / l4`` after deployment [rad], peak chain deviation after deployment [m], minimum tension on the grid and over the steps [N],
-    end of stage 1 ``t1`` [s] and ``l1`` [m], t4 [s]."""
+    angle ``4 d / l4`` after deployment [rad], peak chain deviation after deployment [m],
+    minimum tension on the grid and over the steps [N], end of stage 1 ``t1`` [s] and
+    ``l1`` [m], t4 [s]."""
     post = np.asarray(run.post)
     phi = np.asarray(run.phi)
     return {

@@ -12,6 +12,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from ... import tether as tt
+from .._optimise import check_design_gradient, optimise
+from .._problem import evaluate_design
+from .._report import design_report
+from .._search import optimise_with_restarts
 from ._laws import (
     SCENARIOS,
     default_deploy_box,
@@ -21,18 +25,11 @@ from ._laws import (
     paper_tension_design,
     tension_law_from_design,
 )
-from .._optim import (
-    check_design_gradient,
-    design_report,
-    evaluate_design,
-    optimise,
-    optimise_with_restarts,
-)
 from ._problem import (
     DeployDesignProblem,
-    run_design,
     deployment_summary,
     design_environment,
+    run_design,
     verify_deployment,
 )
 
@@ -81,11 +78,10 @@ def deploy_report(
     """
     if scenario not in SCENARIOS:
         raise ValueError(f"`scenario` must be one of {SCENARIOS}, got {scenario!r}.")
-    box = default_deploy_box() if scenario == "1" else default_tension_box()
     base = paper_deploy_design() if scenario == "1" else paper_tension_design()
     x0 = base if x0 is None else np.asarray(x0, float)
     problem = DeployDesignProblem(min_tension=min_tension, window=window, scenario=scenario)
-    rep = design_report(problem, box, x0, base, steps=steps, learning_rate=learning_rate,
+    rep = design_report(problem, problem.box, x0, base, steps=steps, learning_rate=learning_rate,
                         grid_points=grid_points, grid_half_width=grid_half_width, check=check,
                         grid_vmap=grid_vmap, grid_restarts=grid_restarts, rel_step=rel_step,
                         callback=callback)
@@ -339,7 +335,6 @@ def chain_deploy_report(
     """
     if scenario not in SCENARIOS:
         raise ValueError(f"`scenario` must be one of {SCENARIOS}, got {scenario!r}.")
-    box = default_deploy_box() if scenario == "1" else default_tension_box()
     base = paper_deploy_design() if scenario == "1" else paper_tension_design()
     if not tension_margin >= 0:
         raise ValueError(f"`tension_margin` must be >= 0, got {tension_margin}.")
@@ -350,17 +345,10 @@ def chain_deploy_report(
     if problem.n_max < 3 or problem.scenario != scenario:
         raise ValueError(f"`problem` must be a scenario-{scenario} chain problem "
                          f"(n_max >= 3), got scenario {problem.scenario}, n_max {problem.n_max}.")
-    n_max = problem.n_max
+    box = problem.box
     two_body = None
     if two_body_x is None:
-        tb_problem = DeployDesignProblem(min_tension=float(problem.min_tension),
-                                         window=float(problem.window), scenario=scenario)
-        t0 = time.perf_counter()
-        tb = optimise(tb_problem, box, base, steps=two_body_steps, learning_rate=learning_rate)
-        two_body_x = tb.x_best
-        two_body = {"steps": two_body_steps, "best_step": tb.best_step, "feasible": tb.feasible,
-                    "objective": float(tb.history["objective"][tb.best_step]),
-                    "wall_s": time.perf_counter() - t0}
+        two_body_x, two_body = _two_body_optimum(problem, base, two_body_steps, learning_rate)
     two_body_x = np.asarray(two_body_x, float)
     x0 = two_body_x if x0 is None else np.asarray(x0, float)
     gc = check_design_gradient(problem, jnp.asarray(x0), rel_step) if check else None
@@ -369,31 +357,10 @@ def chain_deploy_report(
                                      grid_vmap=grid_vmap, learning_rate=learning_rate,
                                      callback=callback)
     dt = float(problem.window) / 100.0 if resim_dt is None else float(resim_dt)
-
     designs = {"baseline": base, "two_body_optimum": two_body_x, "optimum": opt_run["x_best"]}
-    summaries = {k: deployment_summary(run_design(problem, jnp.asarray(x, float), n_max))
-                 for k, x in designs.items()}
-    # the sharp law's t4 is the smoothed run's minus half the smoothing window; one output
-    # count for all three (one compiled re-simulation)
-    t_ends = {k: math.ceil(s["t4"] - 0.5 * float(problem.smoothing) + float(problem.window))
-              for k, s in summaries.items()}
-    n_out = int(math.ceil(max(t_ends.values()) / dt)) + 1
-
-    def entry(name):
-        x, summary, t_end = np.asarray(designs[name], float), summaries[name], t_ends[name]
-        ev = evaluate_design(problem, jnp.asarray(x))
-        params = law_params(scenario, x)
-        resim = resimulate(scenario, params, n_max, float(t_end), n_out, rtol=resim_rtol,
-                           atol=resim_atol)
-        args = ["deploy", "--scenario", scenario, "--n-max", str(n_max), "--t-end", str(t_end),
-                "--n-out", str(n_out), "--rtol", repr(resim_rtol), "--atol", repr(resim_atol),
-                "--params", "PARAMS.json", "--json"]
-        return {"x": x, "params": params, "objective": float(ev.objective),
-                "constraints": np.asarray(ev.constraints), "success": bool(ev.success),
-                "design_model": summary, **resim,
-                "meets_min_tension": bool(resim["T_min"] >= min_tension), "deploy_args": args}
-
-    base_e, tb_e, opt_e = (entry(k) for k in designs)
+    entries, n_out = _chain_entries(problem, designs, dt, min_tension=min_tension,
+                                    rtol=resim_rtol, atol=resim_atol)
+    base_e, tb_e, opt_e = (entries[k] for k in designs)
     return {
         "names": box.names,
         "bounds": {"lower": np.asarray(box.lower), "upper": np.asarray(box.upper)},
@@ -405,19 +372,79 @@ def chain_deploy_report(
         "feasible": opt_run["feasible"], "sharp_feasible": opt_e["meets_min_tension"],
         "gradient_check": gc, "history": opt_run["history"], "grid": opt_run["grid"],
         "restarts": opt_run["restarts"],
-        "problem": {
-            "model": "chain", "scenario": scenario, "n_max": n_max,
-            "objective": "time-mean over [t4, t4 + window] of phi^2 + bending_weight "
-                         "(4 d / l4)^2 [rad^2] on the N-mass chain with bead insertion",
-            "bending_weight": float(problem.bending_weight),
-            "window_s": float(problem.window), "min_tension_N": float(min_tension),
-            "design_floor_N": float(problem.min_tension),
-            "tension_margin": float(problem.min_tension) / min_tension - 1.0,
-            "environment": "J2 gravity, exponential atmosphere 7.248e-11 kg/m^3 at 250 km, "
-                           "H = 45.546 km",
-            "inflation_width_m": problem.inflation_width,
-            "smoothing_s": float(problem.smoothing), "rtol": problem.rtol,
-            "resimulation": f"paper (sharp) law, sharp inflation, rtol {resim_rtol:g}, "
-                            f"atol {resim_atol:g}, {n_out} outputs over [0, t_end]",
-        },
+        "problem": _chain_problem_record(problem, min_tension=min_tension, n_out=n_out,
+                                         rtol=resim_rtol, atol=resim_atol),
+    }
+
+
+def _two_body_optimum(problem: DeployDesignProblem, base, steps: int,
+                      learning_rate: float) -> tuple[np.ndarray, dict]:
+    """The best feasible iterate of ``steps`` Adam steps from ``base`` on the two-body
+    problem of :func:`deploy_report` (no drag) with ``problem``'s tension floor and window,
+    and its record (``steps``, ``best_step``, ``feasible``, ``objective``, ``wall_s``)."""
+    tb_problem = DeployDesignProblem(min_tension=float(problem.min_tension),
+                                     window=float(problem.window), scenario=problem.scenario)
+    t0 = time.perf_counter()
+    tb = optimise(tb_problem, tb_problem.box, base, steps=steps, learning_rate=learning_rate)
+    return tb.x_best, {"steps": steps, "best_step": tb.best_step, "feasible": tb.feasible,
+                       "objective": float(tb.history["objective"][tb.best_step]),
+                       "wall_s": time.perf_counter() - t0}
+
+
+def _chain_entries(problem: DeployDesignProblem, designs: dict, dt: float, *,
+                   min_tension: float, rtol: float, atol: float) -> tuple[dict, int]:
+    """``({name: entry}, n_out)``: each design of ``designs`` (``{name: x}``) on the chain
+    problem and re-simulated with its sharp law (:func:`_chain_entry`), every
+    re-simulation ``window`` past its sharp law's ``t4`` on one output grid of step about
+    ``dt`` [s] (one output count for all: one compiled re-simulation)."""
+    n_max = problem.n_max
+    summaries = {k: deployment_summary(run_design(problem, jnp.asarray(x, float), n_max))
+                 for k, x in designs.items()}
+    # the sharp law's t4 is the smoothed run's minus half the smoothing window
+    t_ends = {k: math.ceil(s["t4"] - 0.5 * float(problem.smoothing) + float(problem.window))
+              for k, s in summaries.items()}
+    n_out = int(math.ceil(max(t_ends.values()) / dt)) + 1
+    entries = {k: _chain_entry(problem, designs[k], summaries[k], t_ends[k], n_out,
+                               min_tension=min_tension, rtol=rtol, atol=atol)
+               for k in designs}
+    return entries, n_out
+
+
+def _chain_entry(problem: DeployDesignProblem, x, summary: dict, t_end: int, n_out: int, *,
+                 min_tension: float, rtol: float, atol: float) -> dict:
+    """One design of :func:`chain_deploy_report`: its chain objective and constraint, the
+    design model's ``summary``, :func:`resimulate` of its sharp law to ``t_end`` [s] with
+    ``n_out`` outputs, whether that meets ``min_tension`` [N], and the ``tether-jax
+    deploy`` arguments that reproduce it."""
+    scenario, n_max = problem.scenario, problem.n_max
+    x = np.asarray(x, float)
+    ev = evaluate_design(problem, jnp.asarray(x))
+    params = law_params(scenario, x)
+    resim = resimulate(scenario, params, n_max, float(t_end), n_out, rtol=rtol, atol=atol)
+    args = ["deploy", "--scenario", scenario, "--n-max", str(n_max), "--t-end", str(t_end),
+            "--n-out", str(n_out), "--rtol", repr(rtol), "--atol", repr(atol),
+            "--params", "PARAMS.json", "--json"]
+    return {"x": x, "params": params, "objective": float(ev.objective),
+            "constraints": np.asarray(ev.constraints), "success": bool(ev.success),
+            "design_model": summary, **resim,
+            "meets_min_tension": bool(resim["T_min"] >= min_tension), "deploy_args": args}
+
+
+def _chain_problem_record(problem: DeployDesignProblem, *, min_tension: float, n_out: int,
+                          rtol: float, atol: float) -> dict:
+    """The ``problem`` settings of :func:`chain_deploy_report` (SI)."""
+    return {
+        "model": "chain", "scenario": problem.scenario, "n_max": problem.n_max,
+        "objective": "time-mean over [t4, t4 + window] of phi^2 + bending_weight "
+                     "(4 d / l4)^2 [rad^2] on the N-mass chain with bead insertion",
+        "bending_weight": float(problem.bending_weight),
+        "window_s": float(problem.window), "min_tension_N": float(min_tension),
+        "design_floor_N": float(problem.min_tension),
+        "tension_margin": float(problem.min_tension) / min_tension - 1.0,
+        "environment": "J2 gravity, exponential atmosphere 7.248e-11 kg/m^3 at 250 km, "
+                       "H = 45.546 km",
+        "inflation_width_m": problem.inflation_width,
+        "smoothing_s": float(problem.smoothing), "rtol": problem.rtol,
+        "resimulation": f"paper (sharp) law, sharp inflation, rtol {rtol:g}, "
+                        f"atol {atol:g}, {n_out} outputs over [0, t_end]",
     }

@@ -23,6 +23,7 @@ of fuel masses ``m3`` (``vmap`` inside the loss) and requires the tension on eve
 tug, located slack gives 0).
 """
 
+import dataclasses
 from collections.abc import Sequence
 
 import diffrax as dfx
@@ -36,7 +37,9 @@ from ..._xla import options_jit
 from ...solve import ReplayAdjoint, integrate
 from ...tow import ThrustRamp, TowParams, make_model
 from ...tow.spatial import SpatialTow, TetherLine, simulate_spatial
-from .._optim import Box, Evaluation, evaluate_design, forward_twin, soft_min
+from .._box import Box, soft_min
+from .._problem import AbstractDesignProblem, Evaluation, evaluate_design
+from .._report import design_report
 
 TOW_NAMES = ("l1", "F", "ramp_time", "start_fraction")
 """Names of the tow design variables, in order."""
@@ -154,15 +157,16 @@ def default_tow_box() -> Box:
 def _members(run, fuel_masses):
     """``run(m3)`` for every fuel mass, stacked: ``vmap`` over a Monte-Carlo batch, a plain
     call for one member. A vmapped solve of one member still pays for the batched loop
-    (every branch of every step selected instead of taken): the nominal design's
-    evaluation ran 2-4x slower vmapped (docs/performance.md)."""
+    (every branch of every step selected instead of taken), so the nominal design runs
+    unvmapped (docs/performance.md, section "Tow design")."""
     if fuel_masses.shape[0] == 1:
         return jax.tree.map(lambda a: a[None], run(fuel_masses[0]))
     return jax.vmap(run)(fuel_masses)
 
 
-class TowDesignProblem(eqx.Module):
-    """Objective and tension constraint of a tow design (a callable ``x -> Evaluation``).
+class TowDesignProblem(AbstractDesignProblem):
+    """Objective and tension constraint of a tow design (a callable ``x -> Evaluation``),
+    design ``x = (l1, F, ramp_time, start_fraction)`` in :attr:`box`.
 
     Attributes:
         params: tow parameters (Table 1 by default); ``l1`` and ``F`` come from ``x``.
@@ -186,10 +190,9 @@ class TowDesignProblem(eqx.Module):
             :class:`tether_jax.solve.ReplayAdjoint`: the accepted Dopri8 steps replayed
             backwards; ``solver`` ``"dopri8"``). The optimiser's Jacobian
             (:func:`~tether_jax.design.evaluate_with_jacobian`) uses the forward twin
-            (:meth:`forward_mode`) whatever this is: with 4 design variables it cost 7.6x
-            a forward evaluation in one run, reverse mode 9.8x, for the planar model
-            (docs/performance.md); for the spatial model the design-gradient test's
-            program went from 45 to 25 s.
+            (:meth:`forward_mode`) whatever this is: with 4 design variables forward mode
+            is the cheaper, for the planar and the spatial model (docs/performance.md,
+            sections "Tow design" and "Burn design and spatial tow design").
     """
 
     params: TowParams
@@ -276,16 +279,21 @@ class TowDesignProblem(eqx.Module):
                       res.success)
 
     @property
+    def box(self) -> Box:
+        """:func:`default_tow_box`."""
+        return default_tow_box()
+
+    @property
     def compiler_options(self) -> dict | None:
         """XLA options for the programs that run this problem (:mod:`tether_jax._xla`):
         the spatial tow's for ``model="spatial"``."""
         return SpatialTow.compiler_options if self.model == "spatial" else None
 
     def forward_mode(self) -> "TowDesignProblem":
-        """This problem with ``adjoint="forward"``: what
+        """This problem with ``adjoint="forward"`` (rebuilt by its constructor): what
         :func:`~tether_jax.design.evaluate_with_jacobian` differentiates with
         ``jax.jacfwd``."""
-        return forward_twin(self)
+        return dataclasses.replace(self, adjoint="forward")
 
     def __call__(self, x: Float[Array, " 4"]) -> Evaluation:
         runs = _members(lambda m3: self.run(x, m3), self.fuel_masses)
@@ -358,15 +366,12 @@ def tow_report(
     """
     import jax.random as jr
 
-    from .._optim import design_report
-
-    box = default_tow_box()
     x0 = tow_start_design() if x0 is None else np.asarray(x0, float)
     key = jr.key(seed)
     fuel = None if fuel_members == 0 else fuel_sample(fuel_members, key=key)
     problem = TowDesignProblem(fuel_masses=fuel, min_tension=min_tension, horizon=horizon,
                                n_out=n_out, model=model)
-    rep = design_report(problem, box, x0, paper_tow_design(), steps=steps,
+    rep = design_report(problem, problem.box, x0, paper_tow_design(), steps=steps,
                         learning_rate=learning_rate, grid_points=grid_points,
                         grid_half_width=grid_half_width, check=check, grid_vmap=grid_vmap,
                         callback=callback)

@@ -132,7 +132,8 @@ def deploy_model() -> SweepModel:
         summarise=_summarise,
         check=_check,
         description="tether deployment, scenario 1 (max |phi|, max d, min tension, slack)",
-        member_batch=lambda o: 1,  # one at a time: 2.2x a vmapped batch (docs/sweeps.md)
+        # one at a time beats a vmapped batch (docs/performance.md, section "Sweeps")
+        member_batch=lambda o: 1,
     )
 
 

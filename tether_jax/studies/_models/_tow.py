@@ -132,8 +132,7 @@ def _summarise_spatial(params, p: Mapping[str, Any], o: Mapping[str, Any]) -> di
 
 
 def _summarise(p: Mapping[str, Any], o: Mapping[str, Any]) -> dict[str, Any]:
-    from ...tow import TowParams, critical_length
-    from ...tow import PARAM_NAMES
+    from ...tow import PARAM_NAMES, TowParams, critical_length
 
     params = TowParams(**{k: jnp.asarray(p[k], float) for k in PARAM_NAMES})
     if o["variant"] == "spatial":
@@ -175,7 +174,6 @@ def _summarise_planar(params, p: Mapping[str, Any], o: Mapping[str, Any]) -> dic
 
 def _check(p: Mapping[str, Any]) -> None:
     from ...tow import check_param
-
     from ...tow.spatial import LINE_BOUNDS, TetherLine
 
     for k, v in p.items():
@@ -201,8 +199,7 @@ def _compiler_options(o: Mapping[str, Any]) -> dict[str, Any] | None:
 def tow_model() -> SweepModel:
     """The ``tow`` sweep model: every :class:`~tether_jax.tow.TowParams` field plus the
     initial attitude ``theta0, alpha0, phi0`` [rad] and rates ``*_rate0`` [rad/s]."""
-    from ...tow import MODEL_NAMES, TowParams
-    from ...tow import PARAM_NAMES
+    from ...tow import MODEL_NAMES, PARAM_NAMES, TowParams
     from ...tow.spatial import LINE_BOUNDS, TETHERS, TetherLine
 
     defaults, line = TowParams(), TetherLine()

@@ -13,6 +13,7 @@ import optimistix as optx
 from jaxtyping import Array, Bool, Float
 
 from ... import mechanics as lg
+from ..._config import require_x64
 from ._models import AbstractTowModel, make_model
 from .._params import TowParams
 
@@ -63,6 +64,7 @@ class Linearisation(eqx.Module):
 @eqx.filter_jit
 def linearise(params: TowParams, q0=(0.0, 0.0, 0.0), model: str = "paper") -> Linearisation:
     """Linearise a circular-orbit model about the stationary point ``q0`` by autodiff."""
+    require_x64()
     m = _circular(params, model)
     q0 = jnp.asarray(q0, float)
     A, G, B = lg.linearise(m.lagrangian, m.force, q0)
@@ -116,6 +118,7 @@ def critical_length(params: TowParams, model: str = "paper") -> Float[Array, ""]
     0.1 m (e.g. ``F`` too small to hold the fuel pendulum) and ``inf`` if it stays
     stable up to 1e7 m. ``params.l1`` is ignored.
     """
+    require_x64()
     _circular(params, model)
     lam = lambda l1, p: omega_squared(_with_l1(p, l1), model)[0]
     grid = jnp.asarray(_L_GRID)
@@ -174,6 +177,7 @@ def equilibrium_branch(
         ``(q, residual)``: the stationary angles ``(k, 3)`` [rad] and the largest
         generalised-force residual [N m] at each length.
     """
+    require_x64()
     _circular(params, model)
 
     def step(q_prev, l1):
@@ -220,6 +224,7 @@ def equilibria(params: TowParams, model: str = "paper") -> dict[str, list[dict]]
         configurations (alpha in (-pi/2, pi/2], |theta| < pi/2, |phi| < pi/2), sorted by
         alpha; ``other_equilibria`` the flipped ones (theta, phi or alpha + pi).
     """
+    require_x64()
     qs, res, _ = _newton_from(params, _guesses(params), model)
     qs, res = np.asarray(_wrap(qs)), np.asarray(res)
     force_scale = float(

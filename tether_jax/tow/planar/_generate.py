@@ -26,7 +26,9 @@ TARGET = Path(__file__).with_name("_lean.py")
 MARK_SHARED = 8
 """The accelerations' ``mark`` hook (:func:`tether_jax.mechanics.derive.emit_function`) wraps the
 sines/cosines, the mass matrix and force entries and the subexpressions used at least
-this often (8 and 16 measured alike; docs/performance.md)."""
+this often: a fusion barrier on the values the vmapped field shares most, fewer barriers
+leaving duplicated work and more adding fusions (docs/performance.md, section "Fusion
+barrier")."""
 
 HEADER = '''"""Lean equations of motion of the slosh-tow models: GENERATED, do not edit.
 

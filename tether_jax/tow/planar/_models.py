@@ -107,9 +107,10 @@ def _lean_fn(name: str) -> Callable:
 
     JAX then traces it once per input signature and reuses that trace wherever a program
     calls it again (diffrax traces the vector field several times per solve; the tension
-    calls the accelerations once more): tracing a tow solve took 0.44-0.47 s instead of
-    0.68-1.05 s (docs/performance.md). XLA inlines the call, so the compiled program
-    computes the same values (bit-identical in that measurement).
+    calls the accelerations once more), which shortens the tracing of a tow solve
+    (docs/performance.md, section "Compile: planar tow and chain"). XLA inlines the call,
+    so the compiled program computes the same values (bit-identical in the measurement
+    there).
     """
     return jax.jit(getattr(_lean, name))
 

@@ -192,18 +192,18 @@ def simulate(
             (measured in tests and benchmarks/bench_tow.py).
         solver: diffrax solver name (see :func:`tether_jax.integrate`). With XLA's CPU
             loops in one kernel (:mod:`tether_jax._config`) the default ``"dopri8"`` is
-            also the fastest for one trajectory: 0.54 ms against 0.68-0.74 ms for
-            ``"dopri8_unrolled"`` (case 1, 3000 s, rtol 1e-10), which compiles in 2.8 s
-            instead of 0.45 s (docs/performance.md).
+            also the fastest for one trajectory, and quicker to compile than
+            ``"dopri8_unrolled"`` (docs/performance.md, section "Tow: current figures").
         max_steps: step budget.
         throw: raise on solver failure; pass ``False`` under ``vmap`` and read
             ``success``.
         progress: show diffrax's progress meter.
         batched: pass ``True`` when ``simulate`` is vmapped (as the sweeps do): the solver
-            state is then a tuple of scalars, which XLA vectorises over the batch (about
-            twice the throughput of one array there, see docs/performance.md); the
-            default, one array, is fastest for a single trajectory. Same equations; the steps agree up to rounding (static: a new
-            value recompiles).
+            state is then a tuple of scalars, which XLA vectorises over the batch (a
+            higher throughput than one array there); the default, one array, is fastest
+            for a single trajectory (docs/performance.md, section "Tow: where the time
+            goes"). Same equations; the steps agree up to rounding (static: a new value
+            recompiles).
         thrust_profile: a :class:`~tether_jax.tow.ThrustProfile` ``F(t)`` [N]
             replacing the constant ``params.F`` in the equations and the tension (its
             knots are traced: new values do not recompile); not with ``"linear"``.

@@ -20,6 +20,7 @@ import numpy as np
 import optimistix as optx
 from jaxtyping import Array, Float
 
+from ..._config import require_x64
 from .._params import TowParams
 from ._model import SpatialTow, TetherLine, _dir, _fuel_body, quaternion_matrix
 
@@ -82,6 +83,7 @@ class SpatialLinearisation(eqx.Module):
 @eqx.filter_jit
 def spatial_linearise(model: SpatialTow) -> SpatialLinearisation:
     """Straight-tow equilibrium and linearisation of ``model`` (jit-compatible)."""
+    require_x64()
     x_of, n = _chart(model)
     mode = jnp.ones(model.n_segments)
     zx = jnp.zeros(model.n_coords)

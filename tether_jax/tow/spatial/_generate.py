@@ -14,7 +14,8 @@ profile) and the taut/slack mode a symbol. The emitted function returns the entr
 the KKT matrix ``[[M, C^T], [C, 0]]`` and its right-hand side ``(f, -gamma)`` after
 common-subexpression elimination; the 12x12 / 13x13 solve stays numeric (LU with
 pivoting, as the reference: ``M`` alone is singular, so an unrolled ``LDL^T`` without
-pivoting fails). Generation takes ~2 min (SymPy's CSE of the exact gravity).
+pivoting fails). Generation is slow, mostly SymPy's CSE of the exact gravity
+(docs/performance.md, section "Spatial: tried, not kept").
 Nothing is typed twice: change the model and ``tests/test_tow_spatial_lean.py`` fails
 until this is re-run. The bead tether has none (its size is a parameter).
 """

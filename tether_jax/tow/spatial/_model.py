@@ -420,9 +420,9 @@ class SpatialTow(eqx.Module):
         definitions (:mod:`tether_jax.tow._spatial_lean`, held to them by a test);
         rigid and elastic tethers only.
 
-        Not the default: measured no faster per evaluation (rigid 17.8 vs 13.4 us,
-        elastic 10.4 vs 11.4 us), and a reverse-mode design program through it compiles
-        2x slower (docs/performance.md, "Spatial tow").
+        Not the default: no faster per evaluation than the autodiff definitions, and a
+        reverse-mode design program through it compiles slower (docs/performance.md,
+        section "Spatial: tried, not kept").
         """
         if self.tether == "beads":
             raise ValueError("`lean_accelerations`: the bead tether has no generated "
@@ -458,7 +458,7 @@ class SpatialTow(eqx.Module):
         slack and snap. Equal to the planar models' energy for planar motion.
         """
         # x'.dL/dx' = d/ds L(x, s x') at s = 1 (forward mode: the same value as
-        # lagrangian.energy's gradient, at about half its compile time)
+        # lagrangian.energy's gradient, quicker to compile; docs/performance.md)
         L0, xd_dL = jax.jvp(lambda s: self.lagrangian(x, s * xd), (1.0,), (1.0,))
         h = xd_dL - L0
         if self.n_segments:
@@ -530,9 +530,9 @@ class SpatialTow(eqx.Module):
 def _accelerations(model: SpatialTow, t, x, xd, mode):
     """The body of :meth:`SpatialTow.accelerations`, under ``jit``: JAX traces it once per
     signature and reuses the trace wherever a program calls it again (a spatial solve
-    does from six places: the segments' fields, the events, the monitor, the tension);
-    the elastic case's trace and lowering took 2.1 s instead of 3.0 s, XLA's compile
-    unchanged (docs/performance.md). XLA inlines the call."""
+    does from six places: the segments' fields, the events, the monitor, the tension),
+    which shortens tracing and lowering, not XLA's compile (docs/performance.md, section
+    "Compile: spatial tow"). XLA inlines the call."""
     M, f = model.equations(t, x, xd, mode)
     C, gamma = model.constraint_terms(x, xd)
     m = C.shape[0]

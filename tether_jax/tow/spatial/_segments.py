@@ -121,8 +121,9 @@ def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, ad
     t_end = ts[-1]
     n_seg = model.n_segments
     # steps end at the thrust profile's kinks (ThrustProfile.kinks; a smooth F(t) such as
-    # the tow design's ThrustRamp has none): rigid, 3 kinks in 150 s: 17 steps instead of
-    # 90, and the derivatives with respect to the knots 1.4e-9 off instead of 9.3e-5
+    # the tow design's ThrustRamp has none): fewer steps, and the derivatives with respect
+    # to the knots as accurate as the solution (rigid, 3 kinks in 150 s: 1.4e-9 off
+    # instead of 9.3e-5; docs/performance.md, section "Spatial: current figures")
     kinks = getattr(model.thrust_profile, "kinks", None)
     ctrl = _KnotPID(rtol=rtol, atol=atol)
     if kinks is not None:

@@ -112,9 +112,9 @@ def simulate_spatial(
         adjoint: how the solve is differentiated (static): ``"reverse"`` (``jax.grad``,
             ``jacrev``, ``vjp``: diffrax's recursive checkpointing) or ``"forward"``
             (``jax.jvp``, ``jacfwd`` only: diffrax's ``ForwardMode``). The same solution;
-            with few inputs forward mode is the cheaper (the burn design's Jacobian in 6
-            variables: 63-74 instead of 133-188 ms, first call 18-20 instead of 42-44 s;
-            docs/performance.md). A thrust profile's kinks end steps
+            with few inputs forward mode is the cheaper to run and to compile (the burn
+            design's Jacobian in 6 variables: docs/performance.md, section "Burn design
+            and spatial tow design"). A thrust profile's kinks end steps
             (:meth:`~tether_jax.tow.ThrustProfile.kinks`), so that derivatives in
             its knots are as accurate as the solution.
 
@@ -122,9 +122,10 @@ def simulate_spatial(
         :class:`SpatialTowResult`.
 
     Called outside any JAX transformation, it compiles its program with
-    :data:`COMPILER_OPTIONS` (XLA's classic CPU emitters: 3.4 s to compile instead of 4.7 s,
-    as fast to run); under a caller's ``jit`` or ``vmap``, pass them to that ``jax.jit``
-    (the spatial design problems and sweeps do: :mod:`tether_jax._xla`).
+    :data:`COMPILER_OPTIONS` (XLA's classic CPU emitters: faster to compile, as fast to
+    run; docs/performance.md, section "Compile: spatial tow"); under a caller's ``jit``
+    or ``vmap``, pass them to that ``jax.jit`` (the spatial design problems and sweeps
+    do: :mod:`tether_jax._xla`).
 
     Example:
         >>> import tether_jax as tj
