@@ -225,28 +225,25 @@ def test_refine_restarts_from_candidates_and_grid_neighbours():
     assert done["grid"]["confirmed"] and done["restarts"] == []
 
 
-def test_tension_constraint_covers_the_reported_min_tension():
-    """The constraint's soft minimum weighs every thrusting save (F >= F_thr = 0.529 N)
-    fully, so it never exceeds the reported min_tension; saves well below drop out."""
+def test_metrics_take_the_located_min_tension():
+    """The reported min tension while thrusting is the run's located
+    ``min_tension_thrusting`` clipped at 0 (slack while thrusting: 0 N), the constraint's
+    input the signed value (negative while slack: a slope toward taut)."""
+    import types
+
     sc = mn.BurnScenario(F_max=10.0, min_tension=0.5)
     prof = ThrustProfile([0.0, 10.0, 20.0], [10.0, 10.0, 0.0])
-    ts = jnp.linspace(0.0, 40.0, 41)
-    T = 0.9 * np.asarray(prof(ts)) + np.random.default_rng(0).uniform(0.0, 1.0, 41)
-    T[19] = 0.05  # F(19.5 s) = 0.5 N < F_thr: not thrusting
-    T[18] = 0.05  # F(18 s) = 2 N: thrusting, counted
-    tt = eqx.filter_jit(lambda ts, T: sc.thrusting_tension(prof, ts, T))
-    ts = ts.at[19].set(19.5)
-    hard, soft = tt(ts, jnp.asarray(T))
-    assert float(hard) == pytest.approx(0.05)
-    assert float(hard) - 0.01 * math.log(41) < float(soft) <= float(hard) + 1e-12
-    T[18] = 5.0
-    assert float(tt(ts, jnp.asarray(T))[0]) > 0.5  # the 0.5 N save is not counted
-    ts = ts.at[19].set(19.4)  # F = 0.6 N >= F_thr: thrusting, counted
-    assert float(tt(ts, jnp.asarray(T))[0]) == pytest.approx(0.05)
-    ts = ts.at[19].set(19.0)
-    T[18], T[19], T[20] = 5.0, 5.0, 0.0  # F(20 s) = 0: not thrusting
-    _, soft = tt(ts, jnp.asarray(T))
-    assert float(soft) > 0.5
+    ts = jnp.linspace(0.0, float(sc.t_end), 201)
+    zeros = jnp.zeros_like(ts)
+    for signed, shown in ((-0.7, 0.0), (0.3, 0.3)):
+        res = types.SimpleNamespace(ts=ts, angles=jnp.zeros((ts.shape[0], 5)),
+                                    tug_debris_distance=100.0 + zeros,
+                                    tension=jnp.full_like(ts, 5.0),  # saves that miss the dip
+                                    min_tension_thrusting=jnp.asarray(signed),
+                                    min_distance=jnp.asarray(100.0), success=jnp.asarray(True))
+        m = sc.metrics(prof, res)
+        assert float(m["min_tension"]) == pytest.approx(shown)
+        assert float(m["signed_min_tension"]) == pytest.approx(signed)
 
 
 @pytest.fixture(scope="module")
@@ -291,13 +288,15 @@ def _thrust_profile_cli() -> bool:
     return "--thrust-profile" in buf.getvalue()
 
 
-def _check_series(sc, entry, out):
-    """The entry's numbers from a `tow simulate --json` series, by their definitions."""
+def _check_series(sc, entry, out, dense):
+    """The entry's numbers from a `tow simulate --json` series, by their definitions (the
+    min tension while thrusting from a dense series: the reported one is located)."""
     p = ThrustProfile.from_json(entry["thrust_profile"])
     t = np.asarray(out["t"])
     M, m1 = float(sc.params.total_mass), float(sc.params.m1)
-    on = np.asarray(p(t)) >= float(sc.min_tension) * M / (M - m1)  # F_thr
-    tmin = float(np.min(np.asarray(out["tension"])[on]))
+    on = np.asarray(p(np.asarray(dense["t"]))) >= float(sc.min_tension) * M / (M - m1)  # F_thr
+    tmin = float(np.min(np.asarray(dense["tension"])[on]))
+    assert entry["min_tension"] <= tmin + 1e-9  # located: never above a sampled value
     # the burn end from the profile's knots: the knot after the last one with F > 0
     tk, Fk = np.asarray(entry["thrust_profile"]["t"]), np.asarray(entry["thrust_profile"]["F"])
     t_b = float(tk[np.flatnonzero(Fk > 0)[-1] + 1])
@@ -327,7 +326,10 @@ def test_profiles_reproduce_through_tow_simulate(report, tmp_path):
         path.write_text(json.dumps(e["thrust_profile"]))
         rc, out = _simulate_cli([*rep["simulate_args"], "--thrust-profile", str(path)])
         assert rc == 0 and out["success"]
-        _check_series(sc, e, out)
+        rc, dense = _simulate_cli([*rep["simulate_args"], "--thrust-profile", str(path),
+                                   "--n-out", "4001"])
+        assert rc == 0 and dense["success"]
+        _check_series(sc, e, out, dense)
 
 
 def test_cli_errors(capsys):

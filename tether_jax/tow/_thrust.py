@@ -110,6 +110,18 @@ class ThrustProfile(eqx.Module):
         left, right = jnp.concatenate([zero, slope]), jnp.concatenate([slope, zero])
         return jnp.where(left != right, self.t, jnp.inf)
 
+    def crossings(self, level) -> Float[Array, " pieces"]:
+        """The times [s] at which ``F(t)`` crosses ``level`` [N] strictly inside a linear
+        piece ``(t_k, t_{k+1})``, ``+inf`` for the pieces that do not (shape ``(knots -
+        1,)``; one ``+inf`` for a constant profile). With :meth:`kinks`, the times a solver
+        ends its steps at so that each step is wholly above or below ``level``."""
+        if self.num_knots == 1:
+            return jnp.full(1, jnp.inf)
+        a, b = self.F[:-1] - level, self.F[1:] - level
+        cross = a * b < 0
+        w = jnp.where(cross, a / jnp.where(cross, a - b, 1.0), 0.0)
+        return jnp.where(cross, self.t[:-1] + w * jnp.diff(self.t), jnp.inf)
+
     def impulse(self, time) -> Float[Array, "..."]:
         """``int_0^time F dt`` [N s] (exact: trapezoids between knots, the held values
         outside them)."""

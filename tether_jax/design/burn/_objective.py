@@ -50,9 +50,10 @@ OBJECTIVE_DEFINITION = (
     "its residual r: the oscillation left after the slow drift; D = tug_debris_distance "
     "[m]; v_c = -c1(D)/H [m/s], the closing speed at t0; s = F_max l1 / EA [m], the static "
     "stretch of full thrust; v_s = s omega_t [m/s], omega_t = sqrt(EA M/(l1 m1 (M - m1))), "
-    "M = m1 + m2 + m3; a = 0.01 rad. min_tension = min of `tension` at the save times with "
-    "F(t) >= F_thr = T_min M/(M - m1) (thrusting: the least thrust whose steady tension is "
-    "T_min); min_tug_debris_distance = the run's located `min_tug_debris_distance`."
+    "M = m1 + m2 + m3; a = 0.01 rad. min_tension = the run's located minimum tension at the tug "
+    "while F(t) >= F_thr = T_min M/(M - m1) (thrusting: the least thrust whose steady tension "
+    "is T_min), 0 where the tether is slack while thrusting (a dense `tension` series "
+    "reproduces it); min_tug_debris_distance = the run's located `min_tug_debris_distance`."
 )
 
 

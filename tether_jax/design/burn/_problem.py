@@ -54,10 +54,11 @@ class BurnDesignProblem(AbstractDesignProblem):
     """Objective and constraints of the free burn profile (``x -> Evaluation``), design
     ``x = (s_0 .. s_{k-1}, u_1 .. u_k)`` in :attr:`box`.
 
-    Constraints (``<= 0``): ``(T_min - softmin T_thrusting) / T_min`` (``T_thrusting``: the
-    tension at every save plus ``(1 - w) F_max``, ``w`` a C1 smooth step of ``F(t)`` from 0
-    at ``0.9 F_thr`` to 1 at ``F_thr``, so the constraint is continuous in the knots and
-    covers every save of the reported ``min_tension``), ``(D_min - softmin
+    Constraints (``<= 0``): ``(T_min - softmin T_thrusting) / T_min`` (``T_thrusting``:
+    each member's located signed minimum tension while ``F >= F_thr``, the run's
+    ``min_tension_thrusting``: a dip between saves or a slack interval while thrusting
+    cannot escape it; continuous in the knots, whose thrusts are all above ``F_thr``, so
+    that only the final ramp's crossing moves), ``(D_min - softmin
     D_coast) / D_min`` (the coast: burn end to window end), ``(t_burn - max_burn_time) /
     max_burn_time``; the soft minima span every fuel member. ``m3``, ``l3``: the members
     (one = nominal). ``max_burn_time`` [s]: the latest end of the burn (default and at
@@ -118,7 +119,7 @@ class BurnDesignProblem(AbstractDesignProblem):
         padded = pad_profile(prof)
         out = jax.vmap(lambda a, b: sc.metrics(padded, sc.run(prof, a, b, self.adjoint)))(
             self.m3, self.l3)
-        T = soft_min(out["soft_min_tension"], 0.02 * sc.min_tension)
+        T = soft_min(out["signed_min_tension"], 0.02 * sc.min_tension)
         D = soft_min(out["soft_min_coast_distance"], 0.01 * sc.min_distance)
         g = jnp.stack([(sc.min_tension - T) / sc.min_tension,
                        (sc.min_distance - D) / sc.min_distance,

@@ -13,13 +13,16 @@ run (:meth:`BurnScenario.metrics`, :func:`evaluate_profile`): the objective and 
 speed of :func:`~tether_jax.design.burn_objective` and :func:`~tether_jax.design.closing_speed`
 on the coast window, and
 
-- **min_tension**: the smallest tension at the save times where the tug is *thrusting*,
-  ``F(t) >= F_thr = T_min M / (M - m1)`` (:attr:`BurnScenario.thrust_threshold`: the
-  least thrust whose steady tension ``F (M - m1) / M`` reaches ``T_min``, 0.5286 N for the
-  Table 1 bodies, 3700 kg with a 200 kg tug, and ``T_min = 0.5`` N); constraint ``>=
-  T_min``. A save on a ramp counts whenever ``F(t_i) >= F_thr`` there, with no exception
-  for a profile's ramp down (a ramp's kink excites the longitudinal mode, so the tension
-  can dip below its static value there: that dip counts, and so does a step down that
+- **min_tension**: the smallest tension while the tug is *thrusting*, ``F(t) >= F_thr =
+  T_min M / (M - m1)`` (:attr:`BurnScenario.thrust_threshold`: the least thrust whose
+  steady tension ``F (M - m1) / M`` reaches ``T_min``, 0.5286 N for the Table 1 bodies,
+  3700 kg with a 200 kg tug, and ``T_min = 0.5`` N), located on the continuous solution
+  (the simulator's ``min_tension_thrusting``: solver steps end where ``F`` crosses
+  ``F_thr``, the minimum is refined between step ends), 0 where the tether is slack while
+  thrusting; constraint ``>= T_min``, on the *signed* minimum (negative by how far a slack
+  tether is from taut, so that the constraint has a slope there). A ramp down counts
+  while ``F >= F_thr`` (a ramp's kink excites the longitudinal mode, so the tension can
+  dip below its static value there: that dip counts, and so does a step down that
   slackens the tether while the tug still thrusts; the shapers' numbers are reported as
   they are);
 - **min_tug_debris_distance**: the simulator's located minimum over the whole run;
@@ -180,29 +183,15 @@ class BurnScenario(eqx.Module):
         l3 = p.l3 if l3 is None else l3
         p = eqx.tree_at(lambda q: (q.m3, q.l3), p, (jnp.asarray(m3, float), jnp.asarray(l3, float)))
         return simulate_spatial(p, self.angles0(), line=self.line, tether="elastic",
-                                thrust_profile=pad_profile(profile), t_end=self.t_end,
+                                thrust_profile=pad_profile(profile),
+                                thrust_floor=self.thrust_threshold, t_end=self.t_end,
                                 n_out=self.n_out, rtol=self.rtol, atol=self.atol,
                                 max_segments=MAX_SEGMENTS, adjoint=adjoint)
 
-    def thrusting(self, profile: ThrustProfile, ts):
-        """Save times at which the tug thrusts (``F >= F_thr``, :attr:`thrust_threshold`)."""
-        return profile(ts) >= self.thrust_threshold
-
-    def thrusting_tension(self, profile: ThrustProfile, ts, tension):
-        """``(min_tension, soft)``: the smallest ``tension`` [N] at the saves ``ts`` where
-        the tug thrusts, and the constraint's soft minimum over every save, each weighted
-        in by a C1 smooth step of ``F(t)`` from 0 at ``0.9 F_thr`` to 1 at ``F_thr``
-        (continuous in the knots, unlike the mask; never above ``min_tension``)."""
-        thr = self.thrust_threshold
-        T_on = jnp.where(self.thrusting(profile, ts), tension, jnp.inf)
-        u = jnp.clip((profile(ts) - 0.9 * thr) / (0.1 * thr), 0.0, 1.0)
-        T_soft = tension + (1.0 - u * u * (3.0 - 2.0 * u)) * self.F_max
-        return jnp.min(T_on), soft_min(T_soft, 0.02 * self.min_tension)
-
     def metrics(self, profile: ThrustProfile, res) -> dict:
-        """Objective, min tension while thrusting, closing speed, burn end, located min
-        distance, the coast's (burn end to window end) soft minimum of the distance, of
-        one run."""
+        """Objective, min tension while thrusting (located; and signed, the constraint's),
+        closing speed, burn end, located min distance, the coast's (burn end to window
+        end) soft minimum of the distance, of one run."""
         ts = res.ts
         a = res.angles
         tb = burn_end(profile)
@@ -210,14 +199,13 @@ class BurnScenario(eqx.Module):
         J = burn_objective(ts, res.tug_debris_distance, a[:, 0], a[:, 1], a[:, 2], a[:, 3],
                            stretch_scale=self.stretch_scale, speed_scale=self.speed_scale,
                            **kw)
-        T_min, T_soft = self.thrusting_tension(profile, ts, res.tension)
         coast = (ts >= tb) & (ts <= tb + self.coast_gap + self.coast_horizon)
         D_coast = jnp.where(coast, res.tug_debris_distance, jnp.inf)
-        return {"objective": J, "min_tension": T_min,
+        return {"objective": J, "min_tension": jnp.maximum(res.min_tension_thrusting, 0.0),
                 "closing_speed": closing_speed(ts, res.tug_debris_distance, **kw),
                 "burn_end": tb,
                 "min_tug_debris_distance": res.min_distance,
-                "soft_min_tension": T_soft,
+                "signed_min_tension": res.min_tension_thrusting,
                 "soft_min_coast_distance": soft_min(D_coast, 0.01 * self.min_distance),
                 "success": res.success}
 

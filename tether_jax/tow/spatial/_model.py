@@ -447,6 +447,20 @@ class SpatialTow(eqx.Module):
             return self.accelerations(t, x, xd)[1][-1]
         return self.segment_tension(x, xd, self._mode(mode))[-1]
 
+    def signed_tension(self, t, x, xd, mode=None) -> Float[Array, ""]:
+        """Tension at the tug [N] where it is taut, and where it is slack the switching
+        function ``g = EA s/ls + min(0, c s'/ls) <= 0`` (:meth:`switching`): continuous
+        through a switch, negative by how far the tether is from taut (rigid: the
+        constraint force, :meth:`tension`)."""
+        if self.tether == "rigid":
+            return self.tension(t, x, xd)
+        s, sd = self.stretch(x, xd)
+        s, sd, ls = s[-1], sd[-1], self.rest_length()
+        EA, c = self.line.EA, self.line.tether_damping
+        taut = self._mode(mode)[-1] > 0.5
+        slack = EA * s / ls + jnp.minimum(0.0, c * sd / ls)
+        return jnp.where(taut, (EA * s + c * sd) / ls, slack)
+
     def tug_debris_distance(self, x) -> Float[Array, ""]:
         R = self.positions(x)
         return jnp.linalg.norm(R[0] - R[1])

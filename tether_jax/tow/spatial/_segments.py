@@ -4,7 +4,8 @@ The integration of :func:`~tether_jax.tow.spatial.simulate_spatial` runs in segm
 with the taut/slack mode of every tether segment fixed (a smooth vector field); a diffrax
 event on the switching function ends a segment, a graze check guards a slack segment
 against stepping over a brief contact, and each segment's extremes (largest tension,
-smallest tug-debris distance, first slack time) are located between its steps (see
+smallest tension while thrusting, smallest tug-debris distance, first slack time) are
+located between its steps (see
 :mod:`tether_jax.tow.spatial._model` for the tether law).
 """
 
@@ -70,10 +71,29 @@ def _parabola_vertex(t, f):
 
 
 def _monitor(model, t, y, mode):
-    """Tension at the tug, tug-debris distance and its rate at one state."""
+    """Tension at the tug, tug-debris distance and its rate, the signed tension
+    (:meth:`SpatialTow.signed_tension`) and its rate (one more evaluation of the field;
+    rigid: NaN, the tension's rate would cost the KKT solve's derivative) at one state."""
     x, xd = y
     dist, ddist = jax.jvp(model.tug_debris_distance, (x,), (xd,))
-    return jnp.stack([model.tension(t, x, xd, mode), dist, ddist])
+    T = model.tension(t, x, xd, mode)
+    if model.tether == "rigid":
+        return jnp.stack([T, dist, ddist, T, jnp.full_like(T, jnp.nan)])
+    xdd = model.vector_field(t, y, mode)[1]
+    S, dS = jax.jvp(lambda x_, xd_: model.signed_tension(t, x_, xd_, mode), (x, xd), (xd, xdd))
+    return jnp.stack([T, dist, ddist, S, dS])
+
+
+THRUSTING_RTOL = 1e-9
+"""A time counts as thrusting where ``F(t) >= thrust_floor (1 - THRUSTING_RTOL)``: the step
+ends placed on a crossing of the floor (:meth:`ThrustProfile.crossings`) count, whatever
+the rounding of ``F`` there."""
+
+
+def thrusting(model, t, thrust_floor):
+    """Whether the tug thrusts at ``t`` [s]: ``F(t) >= thrust_floor`` (to
+    :data:`THRUSTING_RTOL`)."""
+    return model.thrust(t) >= thrust_floor * (1.0 - THRUSTING_RTOL)
 
 
 GRAZE_RATE = 1e-6  # [m/s]: the graze check stops a slack segment where s' = -GRAZE_RATE
@@ -117,17 +137,22 @@ class _KnotPID(dfx.PIDController):
 
 
 @eqx.filter_jit
-def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, adjoint):
+def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, adjoint,
+                   thrust_floor):
     t_end = ts[-1]
     n_seg = model.n_segments
     # steps end at the thrust profile's kinks (ThrustProfile.kinks; a smooth F(t) such as
     # the tow design's ThrustRamp has none): fewer steps, and the derivatives with respect
     # to the knots as accurate as the solution (rigid, 3 kinks in 150 s: 1.4e-9 off
     # instead of 9.3e-5; docs/performance.md, section "Spatial: current figures")
-    kinks = getattr(model.thrust_profile, "kinks", None)
+    # and where it crosses the thrust floor (ThrustProfile.crossings), so that every step
+    # lies wholly on one side of it: the minimum tension while thrusting has a step end
+    # at each end of a thrusting interval
+    profile = model.thrust_profile
     ctrl = _KnotPID(rtol=rtol, atol=atol)
-    if kinks is not None:
-        ctrl = dfx.ClipStepSizeController(ctrl, step_ts=kinks())
+    if profile is not None:
+        step_ts = jnp.concatenate([profile.kinks(), profile.crossings(thrust_floor)])
+        ctrl = dfx.ClipStepSizeController(ctrl, step_ts=step_ts)
     adjoint = dfx.ForwardMode() if adjoint == "forward" else dfx.RecursiveCheckpointAdjoint()
     term = dfx.ODETerm(model.vector_field)
     if n_seg:
@@ -164,7 +189,7 @@ def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, ad
             subs=[
                 dfx.SubSaveAt(ts=jnp.clip(ts, t0, stop)),
                 dfx.SubSaveAt(t1=True),
-                dfx.SubSaveAt(steps=True, fn=lambda t, y, m: _monitor(model, t, y, m)),
+                dfx.SubSaveAt(t0=True, steps=True, fn=lambda t, y, m: _monitor(model, t, y, m)),
             ]
         )
         sol = dfx.diffeqsolve(
@@ -194,7 +219,7 @@ def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, ad
         x_acc = jnp.where(inside[:, None], sol.ys[0][0], x_acc)
         xd_acc = jnp.where(inside[:, None], sol.ys[0][1], xd_acc)
         mode_acc = jnp.where(inside[:, None], mode[None], mode_acc) if n_seg else mode_acc
-        # step ends of this segment: peak tension (parabola through the largest step-end
+        # the segment's start and step ends: peak tension (parabola through the largest
         # value and its neighbours) and closest approach (cubic Hermite on distance, rate)
         tm, mon = sol.ts[2], sol.ys[2]
         valid = jnp.isfinite(tm) & (tm <= t1)
@@ -209,6 +234,24 @@ def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, ad
         dmin, tdmin = _hermite_extreme(ta, tb, a[:, 1], b[:, 1], a[:, 2], b[:, 2], -1.0)
         dmin = jnp.where(pair, dmin, jnp.inf)
         idd = jnp.argmin(dmin)
+        # smallest signed tension while thrusting, over every step whose ends both thrust
+        # (each step lies on one side of the floor): the cubic Hermite on the signed
+        # tension and its rate (rigid: the parabola through every three consecutive step
+        # ends), so that a dip inside a step counts wherever it is
+        on = valid & thrusting(model, tm, thrust_floor)
+        if model.tether == "rigid":
+            S = jnp.where(on, mon[:, 3], jnp.inf)
+            tri = jnp.stack([tm[:-2], tm[1:-1], tm[2:]], -1)
+            Sv, tSv = jax.vmap(_parabola_vertex)(tri, jnp.stack([S[:-2], S[1:-1], S[2:]], -1))
+            Sc, tSc = jnp.concatenate([S, Sv]), jnp.concatenate([tm, tSv])
+        else:
+            Sc, tSc = _hermite_extreme(ta, tb, a[:, 3], b[:, 3], a[:, 4], b[:, 4], -1.0)
+            Sc = jnp.where(pair & on[:-1] & on[1:], Sc, jnp.inf)
+            # a thrusting step end next to none that thrusts (an interval of one step end)
+            Sc = jnp.concatenate([Sc, jnp.where(on, mon[:, 3], jnp.inf)])
+            tSc = jnp.concatenate([tSc, tm])
+        ks = jnp.argmin(Sc)
+        Smin, tSmin = Sc[ks], tSc[ks]
         # first step end with T <= 0 after one with T > 0 (rigid tether): parabola root
         cross = pair & (a[:, 0] > 0) & (b[:, 0] <= 0)
         ic = jnp.argmax(cross)
@@ -222,6 +265,7 @@ def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, ad
             jnp.where(empty, nan, t0), jnp.where(empty, nan, t1), taut & ~empty,
             jnp.where(empty, nan, Tmax), jnp.where(empty, nan, tTmax),
             jnp.where(empty, nan, dmin[idd]), jnp.where(empty, nan, tdmin[idd]), tc,
+            jnp.where(empty, jnp.inf, Smin), jnp.where(empty, nan, tSmin),
         )
         finished = done | (t1 >= t_end) | ~ok
         nsteps = nsteps + jnp.where(done, 0, sol.stats["num_steps"])
@@ -233,7 +277,8 @@ def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, ad
 
     def skip(carry):  # after t_end: nothing to integrate (a real branch unless vmapped)
         nan, f = jnp.full((), jnp.nan), jnp.array(False)
-        return carry, ((nan, nan, f, nan, nan, nan, nan, jnp.full((), jnp.inf)), jnp.array(True))
+        inf = jnp.full((), jnp.inf)
+        return carry, ((nan, nan, f, nan, nan, nan, nan, inf, inf, nan), jnp.array(True))
 
     def segment(carry, _):
         return jax.lax.cond(carry[3], skip, active, carry)

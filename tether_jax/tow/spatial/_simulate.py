@@ -7,11 +7,12 @@ import numpy as np
 from jaxtyping import Array, Bool, Float, Int
 
 from ..._config import require_x64
+from ..._misc import concrete_float
 from ..._xla import CLASSIC_EMITTERS, options_jit
 from .._params import TowParams
 from .._thrust import ThrustProfile
 from ._model import ADJOINTS, SpatialTow, TetherLine
-from ._segments import solve_segments
+from ._segments import solve_segments, thrusting
 
 
 class SpatialTowResult(eqx.Module):
@@ -26,8 +27,18 @@ class SpatialTowResult(eqx.Module):
         jacobi: Jacobi integral [J] ``(times,)``.
         constraint_drift: ``max |g(x)|`` over the save times ([1] for ``|q| - 1``, [m] else).
         max_tension, max_tension_time: the largest tension [N] and when [s], located on
-            the solution between solver steps (cubic Hermite on the tension and its rate).
-        min_distance, min_distance_time: the smallest tug-debris distance [m], likewise.
+            the solution between solver steps (the parabola through the largest step-end
+            value and its neighbours) and over the save times.
+        min_tension_thrusting, min_tension_thrusting_time: the smallest *signed* tension at
+            the tug [N] (:meth:`SpatialTow.signed_tension`: the tension where the tug's
+            segment is taut, the switching function ``<= 0`` where it is slack; rigid: the
+            constraint force) while the tug thrusts (``F(t) >= thrust_floor``), and when
+            [s]: located like ``max_tension``, with solver steps ending where ``F``
+            crosses the floor, so that a dip between saves or a slack interval while
+            thrusting cannot be missed (``< 0``: slack while thrusting, a tension of 0;
+            NaN where the tug never thrusts).
+        min_distance, min_distance_time: the smallest tug-debris distance [m] and when [s],
+            located between solver steps (cubic Hermite on the distance and its rate).
         slack: the tension reached 0 (rigid: ``T <= 0``; elastic: a slack interval).
         slack_time: first time [s] the tension reaches 0 (NaN if never).
         collision: ``min_distance < collision_radius``.
@@ -48,6 +59,8 @@ class SpatialTowResult(eqx.Module):
     constraint_drift: Float[Array, ""]
     max_tension: Float[Array, ""]
     max_tension_time: Float[Array, ""]
+    min_tension_thrusting: Float[Array, ""]
+    min_tension_thrusting_time: Float[Array, ""]
     min_distance: Float[Array, ""]
     min_distance_time: Float[Array, ""]
     slack: Bool[Array, ""]
@@ -73,6 +86,7 @@ def simulate_spatial(
     thrust_along_tether: bool = False,
     stretch0=None,
     thrust_profile: ThrustProfile | None = None,
+    thrust_floor: float = 0.0,
     t_end: float = 3000.0,
     n_out: int = 301,
     rtol: float = 1e-11,
@@ -102,6 +116,8 @@ def simulate_spatial(
             ignored for rigid.
         thrust_profile: :class:`~tether_jax.tow.ThrustProfile` ``F(t)``
             replacing the constant ``params.F`` (traced: new knot values do not recompile).
+        thrust_floor: the thrust [N] at and above which the tug counts as thrusting for
+            ``min_tension_thrusting`` (traced; default 0: the whole run).
         t_end, n_out: ``n_out`` equally spaced save times from 0 to ``t_end`` [s].
         rtol, atol: error control (Dopri8).
         max_steps: step budget per segment; max_segments: budget of segments between
@@ -141,6 +157,9 @@ def simulate_spatial(
         raise ValueError(f"`max_segments` must be an int >= 1, got {max_segments!r}.")
     if adjoint not in ADJOINTS:
         raise ValueError(f"`adjoint` must be 'reverse' or 'forward', got {adjoint!r}.")
+    floor = concrete_float(thrust_floor)
+    if floor is not None and not (np.isfinite(floor) and floor >= 0):
+        raise ValueError(f"`thrust_floor` must be in [0, inf) N, got {thrust_floor!r}.")
     angles0 = jnp.asarray(angles0, dtype=float)
     rates0 = jnp.asarray(rates0, dtype=float)
     if angles0.shape != (5,):
@@ -159,7 +178,7 @@ def simulate_spatial(
     max_segments = max_segments if model.n_segments else 1
     res = _run(model, angles0, rates0, stretch0, jnp.asarray(t_end, float), n_out,
                jnp.asarray(rtol, float), jnp.asarray(atol, float), max_steps, max_segments,
-               adjoint)
+               adjoint, jnp.asarray(thrust_floor, float))
     if not throw:
         return res
     what = ("simulate_spatial did not reach t_end (segment budget max_segments, step budget "
@@ -188,24 +207,27 @@ COMPILER_OPTIONS = CLASSIC_EMITTERS
 
 @options_jit  # the spatial tow's compiler options at the top level (_xla)
 def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, max_segments,
-         adjoint):
+         adjoint, thrust_floor):
     ts = jnp.linspace(0.0, t_end, n_out)
     y0 = model.initial_state(angles0, rates0, stretch0)
     n_seg = model.n_segments
     mode0 = (model.switching(*y0) > 0).astype(float) if n_seg else jnp.ones(0)
     rec, xs, xds, modes, success, nsteps = solve_segments(
-        model, y0, mode0, ts, rtol, atol, max_steps, max_segments, adjoint
+        model, y0, mode0, ts, rtol, atol, max_steps, max_segments, adjoint, thrust_floor
     )
-    t0s, t1s, taut, segT, segTt, segd, segdt, tcs = rec
+    t0s, t1s, taut, segT, segTt, segd, segdt, tcs, segS, segSt = rec
     slack_t = jnp.min(tcs)
     if n_seg:
         tension = jax.vmap(lambda t, x, xd, m: model.tension(t, x, xd, m))(ts, xs, xds, modes)
         # elastic: first slack segment start (the switch is located by the event)
         started = jnp.isfinite(t0s) & ~taut
         slack_t = jnp.where(jnp.any(started), t0s[jnp.argmax(started)], jnp.inf)
+        signed = jax.vmap(lambda t, x, xd, m: model.signed_tension(t, x, xd, m))(
+            ts, xs, xds, modes)
     else:
         tension = jax.vmap(lambda t, x, xd: model.tension(t, x, xd))(ts, xs, xds)
         slack_t = jnp.where(tension[0] <= 0, 0.0, slack_t)
+        signed = tension
     dist = jax.vmap(model.tug_debris_distance)(xs)
     jac = jax.vmap(model.jacobi)(ts, xs, xds)
     drift = jnp.max(jnp.abs(jax.vmap(model.constraints)(xs)))
@@ -215,11 +237,18 @@ def _run(model, angles0, rates0, stretch0, t_end, n_out, rtol, atol, max_steps, 
     Tm, dm = jnp.where(jnp.isfinite(Tm), Tm, -jnp.inf), jnp.where(jnp.isfinite(dm), dm, jnp.inf)
     segTt, segdt = jnp.concatenate([segTt, ts]), jnp.concatenate([segdt, ts])
     iT, idd = jnp.argmax(Tm), jnp.argmin(dm)
+    Sm = jnp.concatenate([segS, jnp.where(thrusting(model, ts, thrust_floor), signed, jnp.inf)])
+    Sm = jnp.where(jnp.isnan(Sm), jnp.inf, Sm)
+    iS = jnp.argmin(Sm)
+    S_ok = jnp.isfinite(Sm[iS])
     slack = jnp.isfinite(slack_t)
     return SpatialTowResult(
         ts=ts, x=xs, xd=xds, angles=jax.vmap(model.angles)(xs), tension=tension,
         tug_debris_distance=dist, jacobi=jac, constraint_drift=drift,
-        max_tension=Tm[iT], max_tension_time=segTt[iT], min_distance=dm[idd],
+        max_tension=Tm[iT], max_tension_time=segTt[iT],
+        min_tension_thrusting=jnp.where(S_ok, Sm[iS], jnp.nan),
+        min_tension_thrusting_time=jnp.where(S_ok, jnp.concatenate([segSt, ts])[iS], jnp.nan),
+        min_distance=dm[idd],
         min_distance_time=segdt[idd], slack=slack, slack_time=jnp.where(slack, slack_t, jnp.nan),
         collision=dm[idd] < model.line.collision_radius, segment_start=t0s, segment_end=t1s,
         segment_taut=taut, segment_max_tension=segT,
