@@ -53,6 +53,7 @@ def test_deploy_gradient_matches_central_differences():
     # the paper's sharp-switch law gave 1.1 (113 %) on the objective
     assert gc["rel_error"][1] < 1e-5, gc
     assert gc["rel_error"][0] < 1e-3, gc
+    assert gc["conclusive"], gc["fd_disagreement"]
     assert np.all(np.isfinite(gc["autodiff"])) and np.all(np.abs(gc["autodiff"][0]) > 0)
 
 

@@ -89,3 +89,27 @@ def test_grid_search_confirms_a_minimum_and_rejects_a_non_minimum():
     assert good["confirmed"] and good["x"].shape == (25, 2)
     bad = grid_search(prob, box, [0.0, 0.0], half_width=0.1, points=5)
     assert not bad["confirmed"] and bad["best_objective"] < bad["centre_objective"]
+
+
+class _Noisy(eqx.Module):
+    """``|x|^2`` plus a rapid ripple of amplitude ``noise`` the autodiff gradient does not
+    see (as a solver's step-size jitter): the central differences are noise."""
+
+    noise: float
+
+    def __call__(self, x):
+        ripple = jax.lax.stop_gradient(self.noise * jnp.sin(1e7 * x[0]))
+        return Evaluation(jnp.sum(x * x) + ripple, jnp.atleast_1d(x[0] - 5.0),
+                          jnp.asarray(True))
+
+
+@pytest.mark.parametrize("noise, conclusive", [(0.0, True), (1e-3, False)])
+def test_gradient_check_says_when_noise_dominates(noise, conclusive):
+    """The two finite-difference steps (h, 4h) agree on a smooth problem (conclusive, error
+    ~1e-9) and disagree where a ripple of 1e-3 dominates differences over h = 1e-4."""
+    gc = check_design_gradient(_Noisy(noise), jnp.array([1.0, 2.0]), rel_step=1e-4)
+    assert gc["conclusive"] is conclusive, gc["fd_disagreement"]
+    if conclusive:
+        assert gc["max_rel_error"] < 1e-6
+    else:
+        assert np.max(gc["fd_disagreement"]) > 0.1

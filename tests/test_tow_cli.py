@@ -176,3 +176,12 @@ def test_console_script_prints_only_json():
     )
     assert r.returncode == 0, r.stderr
     json.loads(r.stdout)  # exactly one JSON object, nothing else on stdout
+
+
+def test_spatial_beads_beyond_memory_exit_2(capsys):
+    """--beads is checked against what fits (the dense KKT system), before any solve."""
+    assert main(["tow", "simulate", "--model", "spatial", "--tether", "beads",
+                 "--beads", "100000", "--t-end", "1", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tether-jax: error: --beads = 100000 does not fit in memory")
+    assert "the largest value that fits is" in err and err.count("\n") == 1

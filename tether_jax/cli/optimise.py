@@ -25,6 +25,7 @@ history), ``history.json`` and PNG figures.
 
 import json
 import os
+import sys
 from argparse import ArgumentTypeError
 
 from . import _manoeuvre
@@ -342,6 +343,7 @@ def _checks_summary(rep: dict) -> dict:
                               "centre_feasible", "confirmed")}
     grid["members"] = int(len(g["objective"]))
     return {"gradient_check_max_rel_error": None if gc is None else gc["max_rel_error"],
+            "gradient_check_conclusive": None if gc is None else gc["conclusive"],
             "grid": grid, "restarts": rep.get("restarts")}
 
 
@@ -466,6 +468,10 @@ def _finish(args, rep: dict, runs: dict, T_min: float) -> int:
     summary = _summary(rep)
     if args.out:
         summary["files"] = _write(args, rep, runs, T_min)
+    if summary["gradient_check_conclusive"] is False:
+        sys.stderr.write("tether-jax: warning: the gradient check is inconclusive: its "
+                         "central differences at h and 4h disagree by more than 10 % "
+                         "(solver noise or kinks dominate them)\n")
     if args.json:
         emit_json(summary)
     else:

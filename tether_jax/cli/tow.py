@@ -324,6 +324,15 @@ def _spatial_simulate(args, p, file_values) -> int:
 
     line = _line_from(args, file_values)
     tether, gravity = args.tether or "rigid", args.gravity or "paper"
+    if tether == "beads":  # the dense KKT system of 3 beads + 16 rows, a few copies live
+        kkt = lambda k: 8 * (4 * (3 * k + 16) ** 2 + 2 * args.n_out * (3 * k + 16))
+        check_size("--beads", int(line.beads), 1, kkt)
+        m = 3 * int(line.beads) + 16
+        if m**3 > 1e8:  # an elimination of 1e8 flops per field evaluation: seconds a step
+            sys.stderr.write(
+                f"tether-jax: warning: --beads {int(line.beads)}: every field evaluation "
+                f"eliminates a dense {m} x {m} KKT system (~{2 * m**3 / 3:.2g} flops; 13 "
+                "per step): expect a long compile and run\n")
     angles0 = [args.theta0, args.alpha0, args.phi0, args.beta0 or 0.0, args.chi0 or 0.0]
     rates0 = [args.theta_dot0, args.alpha_dot0, args.phi_dot0, args.beta_dot0 or 0.0]
     res = simulate_spatial(
@@ -361,6 +370,10 @@ def _spatial_simulate(args, p, file_values) -> int:
         "slack_intervals": slack_intervals,
         "snaps": snaps,
         "min_tension": float(np.min(np.asarray(res.tension))),
+        # located on the continuous solution (0 where slack; rigid: signed, as `tension`)
+        "min_tension_located": (float(res.min_tension_thrusting) if tether == "rigid"
+                                else max(float(res.min_tension_thrusting), 0.0)),
+        "min_tension_located_time": float(res.min_tension_thrusting_time),
         "max_tension": float(res.max_tension),
         "max_tension_time": float(res.max_tension_time),
         "min_tug_debris_distance": float(res.min_distance),

@@ -184,6 +184,11 @@ def check_gradient(
             "max_rel_error": float(np.max(err))}
 
 
+FD_AGREEMENT = 0.1
+"""The largest relative disagreement of the central differences at ``h`` and ``4 h`` for
+which :func:`check_design_gradient` counts its comparison as conclusive."""
+
+
 def check_design_gradient(
     problem: Callable[[Float[Array, " vars"]], Evaluation],
     x: Float[Array, " vars"],
@@ -192,17 +197,31 @@ def check_design_gradient(
     """:func:`check_gradient` of ``(objective, *constraints)`` of ``problem`` through the
     compiled programs the optimiser itself uses (:func:`evaluate_with_jacobian` for the
     autodiff Jacobian, :func:`evaluate_design` for the central differences), so the check
-    adds no compilation and tests exactly the gradient that drives the optimisation."""
+    adds no compilation and tests exactly the gradient that drives the optimisation.
+
+    The central differences are taken at the steps ``h`` and ``4 h``: where the two
+    disagree by more than :data:`FD_AGREEMENT` (relative, an output's largest entry) the
+    solver's noise or the function's kinks dominate them, and the check says nothing about
+    the gradient: ``"conclusive"`` is then False (``"fd_disagreement"`` per output).
+    """
     x = jnp.asarray(x, float)
     _, ad = evaluate_with_jacobian(problem, x)
     ad = np.asarray(ad)
-    fd = np.zeros_like(ad)
-    for i in range(x.shape[0]):
-        h = rel_step * max(abs(float(x[i])), 1e-3)
-        e = jnp.zeros_like(x).at[i].set(h)
-        plus = np.asarray(_as_vector(evaluate_design(problem, x + e)))
-        minus = np.asarray(_as_vector(evaluate_design(problem, x - e)))
-        fd[:, i] = (plus - minus) / (2.0 * h)
-    err = np.max(np.abs(ad - fd), axis=1) / np.maximum(np.max(np.abs(fd), axis=1), 1e-300)
+
+    def central(scale):
+        fd = np.zeros_like(ad)
+        for i in range(x.shape[0]):
+            h = scale * rel_step * max(abs(float(x[i])), 1e-3)
+            e = jnp.zeros_like(x).at[i].set(h)
+            plus = np.asarray(_as_vector(evaluate_design(problem, x + e)))
+            minus = np.asarray(_as_vector(evaluate_design(problem, x - e)))
+            fd[:, i] = (plus - minus) / (2.0 * h)
+        return fd
+
+    fd, fd4 = central(1.0), central(4.0)
+    scale = np.maximum(np.max(np.abs(fd), axis=1), 1e-300)
+    err = np.max(np.abs(ad - fd), axis=1) / scale
+    spread = np.max(np.abs(fd - fd4), axis=1) / scale
     return {"autodiff": ad, "finite_difference": fd, "rel_error": err,
-            "max_rel_error": float(np.max(err)), "rel_step": rel_step}
+            "max_rel_error": float(np.max(err)), "rel_step": rel_step,
+            "fd_disagreement": spread, "conclusive": bool(np.all(spread <= FD_AGREEMENT))}

@@ -155,7 +155,7 @@ def _gradient_check_record(problem: BurnDesignProblem, x) -> dict:
     """Autodiff vs central differences (relative step 1e-4) of ``(objective,
     constraints)`` at ``x``, the relative error per output."""
     gc = check_design_gradient(problem, jnp.asarray(x), 1e-4)
-    return {"max_rel_error": gc["max_rel_error"],
+    return {"max_rel_error": gc["max_rel_error"], "conclusive": gc["conclusive"],
             "rel_error": [float(v) for v in gc["rel_error"]],
             "outputs": ["objective", "tension", "distance", "burn_end"]}
 
