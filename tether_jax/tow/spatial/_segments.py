@@ -136,6 +136,53 @@ class _KnotPID(dfx.PIDController):
         return keep, t0n, t0n + jax.lax.stop_gradient(t1n - t0n), jump, state, result
 
 
+def _segment_extremes(model, tm, mon, t1, thrust_floor):
+    """The extremes of one segment from its monitor (:func:`_monitor`) at the segment's
+    start and step ends ``tm`` (unused slots not finite, the segment ending at ``t1``):
+    ``((T_max, t), (D_min, t), (S_min, t), (crossed, t_cross))``: the peak tension, the
+    closest approach, the smallest signed tension while thrusting (``inf`` where the tug
+    never thrusts), and the first step end with ``T <= 0`` after one with ``T > 0`` (rigid
+    tether) with its located root."""
+    # peak tension: the parabola through the largest value and its neighbours; closest
+    # approach: the cubic Hermite on distance and rate
+    valid = jnp.isfinite(tm) & (tm <= t1)
+    T = jnp.where(valid, mon[:, 0], -jnp.inf)
+    k = jnp.clip(jnp.argmax(T), 1, tm.shape[0] - 2)
+    nb = jnp.stack([k - 1, k, k + 1])
+    Tv, tTv = _parabola_vertex(tm[nb], T[nb])
+    Tk, tk = T[jnp.argmax(T)], tm[jnp.argmax(T)]
+    Tmax, tTmax = jnp.where(Tv > Tk, Tv, Tk), jnp.where(Tv > Tk, tTv, tk)
+    ta, tb, a, b = tm[:-1], tm[1:], mon[:-1], mon[1:]
+    pair = valid[:-1] & valid[1:] & (tb > ta)
+    dmin, tdmin = _hermite_extreme(ta, tb, a[:, 1], b[:, 1], a[:, 2], b[:, 2], -1.0)
+    dmin = jnp.where(pair, dmin, jnp.inf)
+    idd = jnp.argmin(dmin)
+    # smallest signed tension while thrusting, over every step whose ends both thrust
+    # (each step lies on one side of the floor): the cubic Hermite on the signed
+    # tension and its rate (rigid: the parabola through every three consecutive step
+    # ends), so that a dip inside a step counts wherever it is
+    on = valid & thrusting(model, tm, thrust_floor)
+    if model.tether == "rigid":
+        S = jnp.where(on, mon[:, 3], jnp.inf)
+        tri = jnp.stack([tm[:-2], tm[1:-1], tm[2:]], -1)
+        Sv, tSv = jax.vmap(_parabola_vertex)(tri, jnp.stack([S[:-2], S[1:-1], S[2:]], -1))
+        Sc, tSc = jnp.concatenate([S, Sv]), jnp.concatenate([tm, tSv])
+    else:
+        Sc, tSc = _hermite_extreme(ta, tb, a[:, 3], b[:, 3], a[:, 4], b[:, 4], -1.0)
+        Sc = jnp.where(pair & on[:-1] & on[1:], Sc, jnp.inf)
+        # a thrusting step end next to none that thrusts (an interval of one step end)
+        Sc = jnp.concatenate([Sc, jnp.where(on, mon[:, 3], jnp.inf)])
+        tSc = jnp.concatenate([tSc, tm])
+    ks = jnp.argmin(Sc)
+    Smin, tSmin = Sc[ks], tSc[ks]
+    # first step end with T <= 0 after one with T > 0 (rigid tether): parabola root
+    cross = pair & (a[:, 0] > 0) & (b[:, 0] <= 0)
+    ic = jnp.argmax(cross)
+    tc = _first_root(tm[jnp.stack([ic, ic + 1, jnp.minimum(ic + 2, tm.shape[0] - 1)])],
+                     mon[jnp.stack([ic, ic + 1, jnp.minimum(ic + 2, tm.shape[0] - 1)]), 0])
+    return (Tmax, tTmax), (dmin[idd], tdmin[idd]), (Smin, tSmin), (jnp.any(cross), tc)
+
+
 @eqx.filter_jit
 def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, adjoint,
                    thrust_floor):
@@ -219,52 +266,16 @@ def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, ad
         x_acc = jnp.where(inside[:, None], sol.ys[0][0], x_acc)
         xd_acc = jnp.where(inside[:, None], sol.ys[0][1], xd_acc)
         mode_acc = jnp.where(inside[:, None], mode[None], mode_acc) if n_seg else mode_acc
-        # the segment's start and step ends: peak tension (parabola through the largest
-        # value and its neighbours) and closest approach (cubic Hermite on distance, rate)
-        tm, mon = sol.ts[2], sol.ys[2]
-        valid = jnp.isfinite(tm) & (tm <= t1)
-        T = jnp.where(valid, mon[:, 0], -jnp.inf)
-        k = jnp.clip(jnp.argmax(T), 1, tm.shape[0] - 2)
-        nb = jnp.stack([k - 1, k, k + 1])
-        Tv, tTv = _parabola_vertex(tm[nb], T[nb])
-        Tk, tk = T[jnp.argmax(T)], tm[jnp.argmax(T)]
-        Tmax, tTmax = jnp.where(Tv > Tk, Tv, Tk), jnp.where(Tv > Tk, tTv, tk)
-        ta, tb, a, b = tm[:-1], tm[1:], mon[:-1], mon[1:]
-        pair = valid[:-1] & valid[1:] & (tb > ta)
-        dmin, tdmin = _hermite_extreme(ta, tb, a[:, 1], b[:, 1], a[:, 2], b[:, 2], -1.0)
-        dmin = jnp.where(pair, dmin, jnp.inf)
-        idd = jnp.argmin(dmin)
-        # smallest signed tension while thrusting, over every step whose ends both thrust
-        # (each step lies on one side of the floor): the cubic Hermite on the signed
-        # tension and its rate (rigid: the parabola through every three consecutive step
-        # ends), so that a dip inside a step counts wherever it is
-        on = valid & thrusting(model, tm, thrust_floor)
-        if model.tether == "rigid":
-            S = jnp.where(on, mon[:, 3], jnp.inf)
-            tri = jnp.stack([tm[:-2], tm[1:-1], tm[2:]], -1)
-            Sv, tSv = jax.vmap(_parabola_vertex)(tri, jnp.stack([S[:-2], S[1:-1], S[2:]], -1))
-            Sc, tSc = jnp.concatenate([S, Sv]), jnp.concatenate([tm, tSv])
-        else:
-            Sc, tSc = _hermite_extreme(ta, tb, a[:, 3], b[:, 3], a[:, 4], b[:, 4], -1.0)
-            Sc = jnp.where(pair & on[:-1] & on[1:], Sc, jnp.inf)
-            # a thrusting step end next to none that thrusts (an interval of one step end)
-            Sc = jnp.concatenate([Sc, jnp.where(on, mon[:, 3], jnp.inf)])
-            tSc = jnp.concatenate([tSc, tm])
-        ks = jnp.argmin(Sc)
-        Smin, tSmin = Sc[ks], tSc[ks]
-        # first step end with T <= 0 after one with T > 0 (rigid tether): parabola root
-        cross = pair & (a[:, 0] > 0) & (b[:, 0] <= 0)
-        ic = jnp.argmax(cross)
-        tc = _first_root(tm[jnp.stack([ic, ic + 1, jnp.minimum(ic + 2, tm.shape[0] - 1)])],
-                         mon[jnp.stack([ic, ic + 1, jnp.minimum(ic + 2, tm.shape[0] - 1)]), 0])
+        ext = _segment_extremes(model, sol.ts[2], sol.ys[2], t1, thrust_floor)
+        (Tmax, tTmax), (dmin, tdmin), (Smin, tSmin), (crossed, tc) = ext
         empty = done | rerun  # no record: finished, or a re-run follows
-        tc = jnp.where(jnp.any(cross) & ~empty, tc, jnp.inf)
+        tc = jnp.where(crossed & ~empty, tc, jnp.inf)
         taut = mode[-1] > 0.5 if n_seg else jnp.array(True)
         nan = jnp.nan
         rec = (
             jnp.where(empty, nan, t0), jnp.where(empty, nan, t1), taut & ~empty,
             jnp.where(empty, nan, Tmax), jnp.where(empty, nan, tTmax),
-            jnp.where(empty, nan, dmin[idd]), jnp.where(empty, nan, tdmin[idd]), tc,
+            jnp.where(empty, nan, dmin), jnp.where(empty, nan, tdmin), tc,
             jnp.where(empty, jnp.inf, Smin), jnp.where(empty, nan, tSmin),
         )
         finished = done | (t1 >= t_end) | ~ok
