@@ -194,10 +194,11 @@ def solve_segments(model, y0, mode0, ts, rtol, atol, max_steps, max_segments, ad
     # instead of 9.3e-5; docs/performance.md, section "Spatial: current figures")
     # and where it crosses the thrust floor (ThrustProfile.crossings), so that every step
     # lies wholly on one side of it: the minimum tension while thrusting has a step end
-    # at each end of a thrusting interval
+    # at each end of a thrusting interval (a smooth F(t) has neither: no step ends imposed,
+    # the floor resolved to the steps)
     profile = model.thrust_profile
     ctrl = _KnotPID(rtol=rtol, atol=atol)
-    if profile is not None:
+    if hasattr(profile, "kinks") and hasattr(profile, "crossings"):
         step_ts = jnp.concatenate([profile.kinks(), profile.crossings(thrust_floor)])
         ctrl = dfx.ClipStepSizeController(ctrl, step_ts=step_ts)
     adjoint = dfx.ForwardMode() if adjoint == "forward" else dfx.RecursiveCheckpointAdjoint()

@@ -117,7 +117,8 @@ def simulate_spatial(
         thrust_profile: :class:`~tether_jax.tow.ThrustProfile` ``F(t)``
             replacing the constant ``params.F`` (traced: new knot values do not recompile).
         thrust_floor: the thrust [N] at and above which the tug counts as thrusting for
-            ``min_tension_thrusting`` (traced; default 0: the whole run).
+            ``min_tension_thrusting`` (traced; default 0: the whole run). Located to the
+            step for a smooth ``F(t)`` (a callable without ``kinks``/``crossings``).
         t_end, n_out: ``n_out`` equally spaced save times from 0 to ``t_end`` [s].
         rtol, atol: error control (Dopri8).
         max_steps: step budget per segment; max_segments: budget of segments between
